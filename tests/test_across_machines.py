@@ -264,7 +264,7 @@ def distinct(series):
 
 
 def test_analysis_crosses_a_veth_link_between_two_namespaces(link):
-    f_exact, tr_exact = model.resonance(SeatParams())
+    f_exact, tr_exact = model.resonance(SeatParams(friction="equivalent"))
     a0, b0 = link.counters(link.a, VETH_A), link.counters(link.b, VETH_B)
     t0 = time.monotonic()
     sim = link.start(
@@ -277,6 +277,8 @@ def test_analysis_crosses_a_veth_link_between_two_namespaces(link):
             f"rate:={RATE}",
             "-p",
             "excitation:=random",
+            "-p",
+            "friction:=equivalent",  # linear: compared with the exact response
             "-p",
             "realtime:=false",
             "-p",

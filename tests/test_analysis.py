@@ -8,6 +8,9 @@ from seat_analysis import analysis, weighting
 from seat_sim import excitations, model
 from seat_sim.params import SeatParams
 
+# the estimator is checked against an exact response: the default seat, linear friction
+LINEAR_SEAT = SeatParams(friction="equivalent")
+
 G = 9.80665
 
 
@@ -26,7 +29,7 @@ def spectrum_error(res, params, f_lo=1.0, f_hi=8.0):
 
 @pytest.fixture(
     scope="module",
-    params=[SeatParams(), SeatParams(K1=60e3, C1=2500.0, C2=600.0)],
+    params=[LINEAR_SEAT, LINEAR_SEAT.replace(K1=60e3, C1=2500.0, C2=600.0)],
     ids=["default", "stiff"],
 )
 def random_case(request):
@@ -56,7 +59,7 @@ def test_random_input_with_noise_meets_accuracy(random_case):
 
 
 def test_sweep_meets_accuracy_through_whole_record_estimate():
-    params, fs = SeatParams(), 200.0
+    params, fs = LINEAR_SEAT, 200.0
     floor, _ = excitations.RmsSweep(fs, 0.5, 20.0, 2.0, duration_s=120.0).generate(int(120 * fs))
     seat = model.simulate(params, floor, fs).cushion_acceleration
     res = run(floor, seat, fs)
@@ -72,7 +75,7 @@ def test_sweep_meets_accuracy_through_whole_record_estimate():
 
 def test_paper_adams_sweep_that_stops_at_full_amplitude():
     """sweep(time, 5, 0, 0.1, 20, 20, 0.01): a displacement chirp cut off at 20 Hz."""
-    params, fs = SeatParams(), 200.0
+    params, fs = LINEAR_SEAT, 200.0
     floor, _ = excitations.paper_sweep(fs).generate(int(20 * fs))
     seat = model.simulate(params, floor, fs).cushion_acceleration
     res = run(floor, seat, fs)
@@ -86,7 +89,7 @@ def test_paper_adams_sweep_that_stops_at_full_amplitude():
 
 
 def test_sine_dwell_reads_the_tone_and_warns():
-    params, fs = SeatParams(), 200.0
+    params, fs = LINEAR_SEAT, 200.0
     floor, _ = excitations.SineDwell(fs, 2.0, 0.005).generate(int(60 * fs))
     seat = model.simulate(params, floor, fs).cushion_acceleration
     a = analysis.SeatAnalysis()
@@ -118,7 +121,7 @@ def test_weighted_aw_of_a_pure_sine_is_the_weighting_factor(f_band):
 
 def test_real_sensor_streams_rates_jitter_latency_and_gaps():
     """Floor at 1 kHz, seat at 500 Hz with stamp jitter, delivered late, with a gap."""
-    params = SeatParams()
+    params = LINEAR_SEAT
     fs_sim = 1000.0
     floor, _ = excitations.BandLimitedRandom(fs_sim, 0.5, 20.0, 1.0, seed=11).generate(
         int(300 * fs_sim)
@@ -152,7 +155,7 @@ def test_real_sensor_streams_rates_jitter_latency_and_gaps():
 
 
 def test_streaming_and_offline_agree():
-    params, fs = SeatParams(), 200.0
+    params, fs = LINEAR_SEAT, 200.0
     floor, _ = excitations.BandLimitedRandom(fs, 0.5, 20.0, 1.0, seed=2).generate(int(200 * fs))
     seat = model.simulate(params, floor, fs).cushion_acceleration
     t = np.arange(len(floor)) / fs
@@ -206,7 +209,7 @@ def test_status_levels():
 def test_a_peak_at_the_search_band_edge_is_flagged(band, edge):
     fs = 200.0
     floor, _ = excitations.BandLimitedRandom(fs, 0.5, 20.0, 1.0, seed=5).generate(int(200 * fs))
-    seat = model.simulate(SeatParams(), floor, fs).cushion_acceleration
+    seat = model.simulate(LINEAR_SEAT, floor, fs).cushion_acceleration
     a = analysis.SeatAnalysis({"band_low_hz": band[0], "band_high_hz": band[1]})
     t = 1000.0 + np.arange(len(floor)) / fs
     a.push("floor", t, floor + G)
@@ -229,7 +232,7 @@ def test_a_sweep_on_its_way_is_searched_only_where_it_has_been():
     # the live case: the simulator's excitation/frequency says how far the sweep has come
     fs = 200.0
     floor, freq = excitations.RmsSweep(fs, 0.5, 20.0, 2.0, duration_s=90.0).generate(int(90 * fs))
-    seat = model.simulate(SeatParams(), floor, fs).cushion_acceleration
+    seat = model.simulate(LINEAR_SEAT, floor, fs).cushion_acceleration
     a = analysis.SeatAnalysis({"resolution_hz": 0.05})
     t = 1000.0 + np.arange(len(floor)) / fs
     step = int(0.05 * fs)
@@ -247,7 +250,8 @@ def test_a_sweep_on_its_way_is_searched_only_where_it_has_been():
                     (float(freq[k]), res.resonance_frequency_hz, res.peak_transmissibility)
                 )
     assert len(reached) >= 5
+    f_exact, tr_exact = model.resonance(LINEAR_SEAT)
     for f_now, f_res, peak in reached:
         assert f_res <= f_now + 0.2, (f_now, f_res, peak)  # never beyond the sweep front
         if f_now > 4.0:  # once past the resonance: the seat's peak, not leakage
-            assert abs(f_res - 1.545) < 0.1 and peak == pytest.approx(1.336, rel=0.02)
+            assert abs(f_res - f_exact) < 0.1 and peak == pytest.approx(tr_exact, rel=0.02)

@@ -17,6 +17,9 @@ from seat_analysis import analysis, cli_analyze_bag, weighting
 from seat_sim import bag_io, model
 from seat_sim.params import SeatParams
 
+# bags compared with an exact response are simulated with linear friction
+LINEAR_SEAT = SeatParams(friction="equivalent")
+
 BIN = Path(__file__).resolve().parents[1] / ".venv" / "bin"
 ANALYZE = str(BIN / "analyze_bag")
 SIMULATE = str(BIN / "simulate")
@@ -102,7 +105,18 @@ def sweep(tmp_path_factory):
     """The rig protocol (constant r.m.s. 0.5-20 Hz sweep, 120 s at 500 Hz) analysed with
     every output."""
     d = tmp_path_factory.mktemp("sweep")
-    simulate("--excitation", "rms_sweep", "--duration", 120, "--rate", 500, "--output", d / "bag")
+    simulate(
+        "--excitation",
+        "rms_sweep",
+        "--duration",
+        120,
+        "--rate",
+        500,
+        "--friction",
+        "equivalent",
+        "--output",
+        d / "bag",
+    )
     out = d / "out" / "new"  # created by analyze_bag
     proc = analyze_bag(
         d / "bag", "--json", out / "r.json", "--plot", out / "r.png", "--csv", out / "r.csv"
@@ -115,7 +129,18 @@ def sweep(tmp_path_factory):
 def random_run(tmp_path_factory):
     """Band-limited random 0.5-20 Hz, 300 s at 200 Hz."""
     d = tmp_path_factory.mktemp("random")
-    simulate("--excitation", "random", "--duration", 300, "--rate", 200, "--output", d / "bag")
+    simulate(
+        "--excitation",
+        "random",
+        "--duration",
+        300,
+        "--rate",
+        200,
+        "--friction",
+        "equivalent",
+        "--output",
+        d / "bag",
+    )
     proc = analyze_bag(d / "bag", "--json", d / "r.json", "--quiet")
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout == ""
@@ -148,7 +173,7 @@ def short_bag(tmp_path_factory):
 
 
 def test_sweep_resonance_and_peak(sweep):
-    f_r, tr = model.resonance(SeatParams())
+    f_r, tr = model.resonance(LINEAR_SEAT)
     doc = sweep["doc"]
     assert abs(doc["resonance_frequency_hz"] - f_r) < 0.06
     assert abs(doc["peak_transmissibility"] / tr - 1) < 0.03
@@ -266,7 +291,7 @@ def test_random_transmissibility_matches_exact_response(random_run):
     f = np.array(doc["spectrum"]["frequency_hz"])
     mag = np.array(doc["spectrum"]["magnitude"])
     sel = (f >= 1.0) & (f <= 8.0)
-    exact = np.abs(model.frequency_response(SeatParams(), f[sel]))
+    exact = np.abs(model.frequency_response(LINEAR_SEAT, f[sel]))
     err = np.max(np.abs(mag[sel] / exact - 1))
     assert err < 0.02, f"max |H| error over 1-8 Hz {err:.4f}"
 
@@ -275,7 +300,7 @@ def test_random_seat_matches_spectral_seat(random_run):
     floor = bag_io.read_acceleration(random_run["bag"], FLOOR)
     fs = random_run["doc"]["sample_rate_hz"]
     f, g_ff = scipy.signal.welch(floor.value - floor.value.mean(), fs, nperseg=int(20 * fs))
-    exact = weighting.seat_value_from_spectra(f, g_ff, model.frequency_response(SeatParams(), f))
+    exact = weighting.seat_value_from_spectra(f, g_ff, model.frequency_response(LINEAR_SEAT, f))
     seat = random_run["doc"]["seat_value"]
     assert abs(seat / exact - 1) < 0.03, (seat, exact)
 
@@ -309,7 +334,7 @@ def test_sqlite3_bag_with_custom_topics(random_series, tmp_path):
             bag.read_acceleration("/rig/platform/imu"), bag.read_acceleration("/rig/seat_pad/imu")
         )
     assert numbers_of(doc) == numbers_of(want)
-    assert abs(doc["resonance_frequency_hz"] - model.resonance(SeatParams())[0]) < 0.06
+    assert abs(doc["resonance_frequency_hz"] - model.resonance(LINEAR_SEAT)[0]) < 0.06
 
 
 def _write_accel_stamped(bag, topic, stamps_ns, values, axis):

@@ -165,6 +165,8 @@ def rig():
         "-p",
         "excitation:=random",
         "-p",
+        "friction:=equivalent",  # linear: compared with the exact response
+        "-p",
         "realtime:=false",
         "-p",
         f"speed_factor:={SPEED}",
@@ -198,7 +200,7 @@ def test_transmissibility_layout_and_resonance_match_the_model(rig):
     assert np.all(np.diff(f) > 0)
     band = (f > 1.0) & (f < 3.0)
     assert np.all(coh[band] > 0.95) and np.all(np.abs(phase) <= math.pi)
-    f_exact, tr_exact = model.resonance(SeatParams())
+    f_exact, tr_exact = model.resonance(SeatParams(friction="equivalent"))
     # the exact peak is flat (within 1 % from 1.2 to 1.9 Hz) and 5 segments of random input
     # leave a few % of scatter per bin: the raw arg-max only lands in that plateau
     assert f[band][np.argmax(mag[band])] == pytest.approx(f_exact, abs=0.4)

@@ -5,6 +5,9 @@ import subprocess
 
 import pytest
 
+from seat_sim import rig
+from seat_sim.params import SeatParams
+
 
 def run_demo(tmp_path, *extra, timeout=300):
     return subprocess.run(
@@ -26,10 +29,11 @@ def test_demo_writes_the_bag_summary_figures_and_report(demo_run):
     assert done.returncode == 0, done.stderr[-2000:]
     summary = json.loads((out / "summary.json").read_text())
     before, after = summary["before"], summary["after"]
-    # the live analyzer read the default seat (exact: 1.336 at 1.545 Hz) through the sweep
-    # over the whole sweep from rest (stop, restart, analyzer reset, start): 1.337 at 1.545 Hz
-    assert before["peak_transmissibility"] == pytest.approx(1.336, rel=0.02)
-    assert abs(before["resonance_frequency_hz"] - 1.545) < 0.08
+    # the live analyzer read the default seat (the friction model) through the sweep from
+    # rest (stop, restart, analyzer reset, start), as the simulated rig reads the same sweep
+    _, f_rig, tr_rig = rig.sweep_transmissibility(SeatParams(), fs=200.0, duration_s=40.0)
+    assert before["peak_transmissibility"] == pytest.approx(tr_rig, rel=0.02)
+    assert abs(before["resonance_frequency_hz"] - f_rig) < 0.1
     # and the optimized seat as the optimizer's true-model verification says
     sim = summary["selected"]["simulated"]
     assert after["peak_transmissibility"] == pytest.approx(sim["tr"], rel=0.03)

@@ -86,9 +86,32 @@ def test_equivalent_friction_adds_damping(seat):
 
 
 def test_static_limits_of_frequency_response(seat):
-    h = model.frequency_response(seat, np.array([1e-4, 500.0]))
+    h = model.frequency_response(seat, np.array([1e-4, 500.0]), "none")
     assert abs(h[0]) == pytest.approx(1.0, abs=1e-6)
     assert abs(h[1]) < 0.01
+
+
+def test_slider_friction_follows_the_normal_force_with_gravity_and_dynamic_load(seat):
+    """F_f at the seat top never exceeds phi share |W - k_s z1 - c_d z1'| and reaches it
+    while the slider slides (Eq. M10); with no gravity there is no friction to speak of."""
+    fs, f = 1000.0, 2.0
+    t = np.arange(int(6 * fs)) / fs
+    u = -((2 * np.pi * f) ** 2) * 0.02 * np.sin(2 * np.pi * f * t)
+    out = model.simulate(seat, u, fs)
+    ks, cd = model.suspension_coefficients(seat)
+    z1, v1 = -out.suspension_deflection, -out.suspension_velocity
+    friction = -out.suspension_force - ks * z1 - cd * v1
+    bound = model.coulomb_friction_factor(seat) * np.abs(
+        model.supported_weight(seat) - ks * z1 - cd * v1
+    )
+    assert np.all(np.abs(friction) <= bound * (1 + 1e-9))
+    # a few presliding travels after each reversal the bristle is saturated: sliding
+    assert np.mean(np.abs(friction) > 0.98 * bound) > 0.4
+    assert np.ptp(bound) > 0.5 * model.friction_force(seat)  # the dynamic load modulates it
+    weightless = model.simulate(seat.replace(gravity=0.0), u, fs)
+    z1w, v1w = -weightless.suspension_deflection, -weightless.suspension_velocity
+    fw = -weightless.suspension_force - ks * z1w - cd * v1w
+    assert np.max(np.abs(fw)) < 0.5 * np.max(np.abs(friction))
 
 
 def test_damper_velocity_ratio_matches_finite_difference():

@@ -11,7 +11,7 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from seat_sim import bag_io, model
+from seat_sim import bag_io, linearisation, model, rig
 from seat_sim.params import STANDARD_GRAVITY, SeatParams
 
 SIMULATE = str(Path(__file__).resolve().parents[1] / ".venv" / "bin" / "simulate")
@@ -69,15 +69,19 @@ def dwell(tmp_path_factory):
     return out, proc
 
 
-def test_json_summary_matches_the_exact_frequency_response(dwell):
+def test_json_summary_matches_a_settled_dwell_of_the_model(dwell):
     out, proc = dwell
     summary = json.loads((out / "dwell.json").read_text())
     assert JSON_KEYS <= set(summary)
     assert summary["duration_s"] == 30.0
     assert summary["sample_rate_hz"] == 500.0
     assert summary["samples"] == 15000
-    exact = abs(complex(model.frequency_response(SeatParams(), 2.0)))
-    assert summary["transmissibility_rms"] == pytest.approx(exact, rel=0.005)
+    # the default seat's friction model: the rig's settled dwell, and within 1 % the harmonic
+    # balance (the r.m.s. also holds the friction's harmonics)
+    dwell_tr = rig.sine_dwell_transmissibility(SeatParams(), [2.0], 0.005)[0]
+    assert summary["transmissibility_rms"] == pytest.approx(dwell_tr, rel=0.005)
+    fast = linearisation.sine_response(SeatParams(), 2.0, 0.005).transmissibility[0]
+    assert summary["transmissibility_rms"] == pytest.approx(fast, rel=0.01)
     assert summary["cushion_rms_mps2"] / summary["floor_rms_mps2"] == pytest.approx(
         summary["transmissibility_rms"], rel=1e-12
     )

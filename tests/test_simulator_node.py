@@ -16,7 +16,7 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
-from seat_sim import model
+from seat_sim import rig
 from seat_sim.params import STANDARD_GRAVITY, SeatParams
 
 SIMULATOR = str(Path(__file__).resolve().parents[1] / ".venv" / "bin" / "simulator")
@@ -158,8 +158,10 @@ def test_k1_change_changes_the_cushion_response(sim):
     proc, probe = sim
     seat = SeatParams()
     stiff = seat.replace(K1=120000.0)
-    before_exact = abs(complex(model.frequency_response(seat, FREQ)))
-    after_exact = abs(complex(model.frequency_response(stiff, FREQ)))
+    # the settled 5 mm dwell of the friction model (what the node runs), r.m.s. ratio
+    before_exact, after_exact = (
+        float(rig.sine_dwell_transmissibility(p, [FREQ], 0.005)[0]) for p in (seat, stiff)
+    )
     assert abs(after_exact - before_exact) > 0.1 * before_exact
     enough = lambda d: min(len(d["floor"]), len(d["cushion"])) >= 1050  # noqa: E731
     probe.clear()
@@ -226,7 +228,7 @@ def test_diagnostics(sim):
     values = {kv.key: kv.value for kv in last.values}
     assert DIAG_KEYS <= set(values)
     assert last.level == DiagnosticStatus.OK, last.message
-    assert values["excitation"] == "sine" and values["friction"] == "equivalent"
+    assert values["excitation"] == "sine" and values["friction"] == SeatParams().friction
     assert values["nan_guards"] == "0"
     assert float(values["frequency_hz"]) == FREQ
     assert float(values["floor_rms_mps2"]) == pytest.approx(

@@ -32,8 +32,8 @@ from seat_sim.excitations import BandLimitedRandom, RmsSweep, SineDwell
 from seat_sim.params import SeatParams
 
 FS = 200.0
-DEFAULT = SeatParams()  # 'equivalent' friction, linear
-STIFF = SeatParams().replace(K1=60000.0, C1=2000.0)  # resonance 2.14 Hz, peak 2.41
+DEFAULT = SeatParams(friction="equivalent")  # the default seat, linear friction: exact H
+STIFF = DEFAULT.replace(K1=60000.0, C1=2000.0)
 
 
 def _random_input(duration_s, seed=3, fs=FS):
@@ -498,7 +498,7 @@ def test_bad_arguments_elsewhere():
 # --------------------------------------------------------------------------- peak and damping
 
 
-@pytest.mark.parametrize("params", [DEFAULT, STIFF, SeatParams().replace(K1=15000.0, C1=1500.0)])
+@pytest.mark.parametrize("params", [DEFAULT, STIFF, DEFAULT.replace(K1=15000.0, C1=1500.0)])
 @pytest.mark.parametrize("df", [0.05, 0.1])
 def test_resonance_is_sub_bin_on_exact_curves(params, df):
     f = np.arange(0.0, 20.0, df)

@@ -270,7 +270,7 @@ def test_spectral_seat_matches_time_domain_seat():
     fs = 200
     b, a = scipy.signal.butter(4, [0.5, 15.0], "bandpass", fs=fs)
     floor = scipy.signal.lfilter(b, a, rng.standard_normal(300 * fs))
-    params = SeatParams()
+    params = SeatParams(friction="equivalent")  # linear: the spectral SEAT is exact
     cushion = model.simulate(params, floor, fs).cushion_acceleration
     skip = 10 * fs  # seat and weighting start transients
     aw_seat = wt.metrics_of_record(cushion[skip:], fs, "Wk")["aw"]

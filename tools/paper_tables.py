@@ -1,97 +1,214 @@
-"""Reproduce the paper's Tables 1 and 2 with the calibrated default seat.
+"""Reproduce the paper's Tables 1 and 2 with the calibrated default seat: docs/calibration.md.
 
-    .venv/bin/python tools/paper_tables.py            # writes docs/calibration.md + figures
+    nice -n 10 .venv/bin/python tools/paper_tables.py     # ~20-40 min on 2 busy cores
 
-Table 1: the default seat (config/default_seat.yaml, the output of `calibrate` on
-config/paper_table1.csv) under 5 mm sine dwells, in all three friction modes.
-Table 2: the nine damping-level x seat-height conditions mapped to model settings
-(calibration.fit_table2), each run through the simulated rig sweep (0.5-20 Hz,
-2 m/s^2 r.m.s.) and read as a rig reads it. Writes config/table2_conditions.yaml.
+Table 1: `calibrate`'s default fit (the default seat), its in-sample and leave-one-out
+errors from time-domain dwells (the true model), the friction effect against friction
+`none`, and what Table 1 cannot decide (the mass/foam ridge, friction and presliding).
+Table 2: one physical seat for the nine conditions (seat_sim.table2), fitted from two
+different sets of starts, with leave-one-condition-out errors and the simulated rig sweeps.
+Writes docs/calibration.md, docs/img/table1.png and config/table2_conditions.yaml.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from pathlib import Path
 
 import numpy as np
 import yaml
 
-from seat_sim import calibration, model, rig
+from seat_sim import air_spring, calibration, linearisation, model, rig, table2
 from seat_sim.params import PARAM_SPECS, SeatParams, load_params_yaml, params_from_mapping
 
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / "ros_ws/src/seat_sim/config"
 PAPER = CONFIG / "paper_tables.json"  # a copy of ../shared/paper/tables.json
+FREE = ["K1", "C1", "K2"]
+RATIO = calibration.FOAM_DAMPING_RATIO
 
 
-def table1(seat: SeatParams, tables: dict) -> tuple[list[str], dict]:
+def pct(model_tr, measured) -> np.ndarray:
+    return calibration.errors_pct(model_tr, measured)
+
+
+def fit(table, base: SeatParams, free=FREE, ratio=RATIO, starts=8, **changes):
+    """calibrate's fit of a variant seat: (result, leave-one-out predictions)."""
+    res = calibration.fit_table(
+        table, base.replace(**changes), free, starts=starts, cushion_damping_ratio=ratio
+    )
+    loo, _ = calibration.leave_one_out(res, starts=3)
+    return res, loo
+
+
+def table1_section(seat: SeatParams, tables: dict) -> tuple[list[str], dict]:
     t1 = tables["table1_suspension_sine_5mm"]
     table = calibration.read_table_csv(CONFIG / "paper_table1.csv")
     exp = table.transmissibility
-    ours = {
-        m: calibration.model_transmissibility(seat.replace(friction=m), table)
-        for m in ("equivalent", "none", "coulomb")
-    }
-    paper = {
+    res, loo = fit(table, seat, starts=24)  # calibrate's defaults
+    assert res.params == seat, "the default seat is not calibrate's default fit"
+    cols = {
+        "ours, friction (default)": res.fitted,
+        "ours, harmonic balance": res.fitted_fast,
+        "ours, leave-one-out": loo,
+        "ours, none": calibration.model_transmissibility(seat.replace(friction="none"), table),
+        "ours, equivalent": calibration.model_transmissibility(
+            seat.replace(friction="equivalent"), table
+        ),
         "paper, with friction": np.array(t1["model_with_friction"]),
         "paper, original": np.array(t1["model_without_friction"]),
-    }
-    cols = {
-        "ours, equivalent (default)": ours["equivalent"],
-        "ours, none": ours["none"],
-        "ours, coulomb": ours["coulomb"],
-        **paper,
     }
     lines = [
         "| f [Hz] | experimental | " + " | ".join(cols) + " |",
         "|---|---|" + "---|" * len(cols),
     ]
     for i, f in enumerate(table.frequency_hz):
-        cells = [f"{v[i]:.3f} ({100 * abs(v[i] / exp[i] - 1):.1f} %)" for v in cols.values()]
+        cells = [f"{v[i]:.3f} ({pct(v[i], exp[i]):.1f} %)" for v in cols.values()]
         lines.append(f"| {f:g} | {exp[i]:.2f} | " + " | ".join(cells) + " |")
     stats = {}
     row_mean, row_max = ["| mean abs error | |"], ["| max abs error | |"]
     for name, v in cols.items():
-        e = 100 * np.abs(v / exp - 1)
+        e = pct(v, exp)
         stats[name] = {"mean_pct": float(e.mean()), "max_pct": float(e.max())}
         row_mean.append(f" {e.mean():.2f} % |")
         row_max.append(f" {e.max():.2f} % |")
     lines += ["".join(row_mean), "".join(row_max)]
+    # the paper's friction effect: with minus without friction
+    with_f, none = cols["ours, friction (default)"], cols["ours, none"]
+    paper = np.array(t1["model_with_friction"]) - np.array(t1["model_without_friction"])
+    lines += [
+        "",
+        "The friction effect, TR with friction minus TR without (5 mm dwells; ours: the same "
+        "seat with `--friction none`):",
+        "",
+        "| f [Hz] | " + " | ".join(f"{f:g}" for f in table.frequency_hz) + " |",
+        "|---|" + "---|" * len(exp),
+        "| ours | " + " | ".join(f"{d:+.3f}" for d in with_f - none) + " |",
+        "| paper | " + " | ".join(f"{d:+.2f}" for d in paper) + " |",
+    ]
     return lines, stats
 
 
-def table2(seat: SeatParams, tables: dict) -> tuple[list[str], calibration.Table2Result]:
-    res = calibration.fit_table2(seat, tables["table2_seat_conditions"]["rows"])
-    lines = [
-        "| damping | height | C1 [N s/mm] | alpha [deg] | TR exp | TR paper | TR ours (rig) "
-        "| err % | f exp [Hz] | f paper | f ours (rig) | err % |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+def table1_choices(seat: SeatParams, table) -> list[str]:
+    """What Table 1 cannot decide, measured: each row is calibrate's default fit of a seat
+    that differs in one fixed value."""
+    free_c2 = ["K1", "C1", "K2", "C2"]
+    variants = [
+        ("default seat", {}, FREE, RATIO),
+        ("frame_mass 17 kg", {"frame_mass": 17.0}, FREE, RATIO),
+        ("frame_mass 40 kg", {"frame_mass": 40.0}, FREE, RATIO),
+        ("both masses x 1.5 (40.5 / 75 kg)", {"frame_mass": 40.5, "load_mass": 75.0}, FREE, RATIO),
+        ("C2 fitted too", {}, free_c2, None),
+        ("C2 fitted too, frame_mass 17 kg", {"frame_mass": 17.0}, free_c2, None),
+        ("mu 0.07", {"mu": 0.07}, FREE, RATIO),
+        ("mu 0.15", {"mu": 0.15}, FREE, RATIO),
+        ("presliding 0.5 mm", {"presliding_displacement": 5e-4}, FREE, RATIO),
+        ("presliding 2 mm", {"presliding_displacement": 2e-3}, FREE, RATIO),
     ]
-    for r in res.rows:
+    lines = [
+        "| seat | K1 [N/mm] | C1 [N s/mm] | K2 [N/mm] | cushion damping ratio | in-sample mean "
+        "/ max | leave-one-out mean / max | friction effect 2 / 3 / 4 Hz |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    f = np.array([2.0, 3.0, 4.0])
+    for name, changes, free, ratio in variants:
+        ref = {"reference_load_mass": changes.get("load_mass", seat.load_mass)}
+        res, loo = fit(table, seat, free, ratio, **changes, **ref)
+        p = res.params
+        e, el = res.errors_pct, pct(loo, table.transmissibility)
+        d = rig.sine_dwell_transmissibility(p, f, 0.005) - rig.sine_dwell_transmissibility(
+            p.replace(friction="none"), f, 0.005
+        )
+        zeta = linearisation.subsystem_damping_ratios(p)["cushion"]
+        lines.append(
+            f"| {name} | {p.K1 / 1e3:.2f} | {p.C1 / 1e3:.2f} | {p.K2 / 1e3:.2f} | {zeta:.3f} | "
+            f"{e.mean():.2f} / {e.max():.2f} % | {el.mean():.2f} / {el.max():.2f} % | "
+            + " / ".join(f"{x:+.2f}" for x in d)
+            + " |"
+        )
+        print(f"table 1 variant {name}: {e.mean():.2f}/{e.max():.2f} %", flush=True)
+    return lines
+
+
+def table2_section(seat: SeatParams, tables: dict, starts: int):
+    rows = tables["table2_seat_conditions"]["rows"]
+    fits = []
+    for seed in (0, 1):
+        fits.append(
+            table2.fit_table2(
+                seat,
+                rows,
+                starts=starts,
+                seed=seed,
+                rig_duration_s=120.0 if seed == 0 else None,
+                leave_one_out=seed == 0,
+            )
+        )
+        print(f"table 2 seed {seed}: cost {fits[-1].cost:.6f}", flush=True)
+    res = fits[0]
+    lines = [
+        "| damping | height | C1 [N s/mm] | h [mm] | alpha [deg] | K1 [N/mm] | TR exp | "
+        "TR paper | TR fit | TR rig | TR LOCO | f exp [Hz] | f paper | f fit | f rig | f LOCO |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r, lo in zip(res.rows, res.loco):
         lines.append(
             f"| {r['damping_level']} | {r['seat_height']} | {r['C1_Ns_per_m'] / 1e3:.2f} | "
-            f"{r['alpha_deg']:.1f} | {r['tr_exp']:.3f} | {r['tr_paper_sim']:.3f} | "
-            f"{r['tr_rig']:.3f} | {r['tr_err_rig_pct']:.1f} | {r['f_exp_hz']:.3f} | "
-            f"{r['f_paper_sim_hz']:.3f} | {r['f_rig_hz']:.3f} | {r['f_err_rig_pct']:.1f} |"
+            f"{1e3 * r['suspension_height_m']:.1f} | {r['alpha_deg']:.1f} | "
+            f"{r['K1_N_per_m'] / 1e3:.2f} | {r['tr_exp']:.3f} | {r['tr_paper_sim']:.3f} | "
+            f"{r['tr_fit']:.3f} | {r['tr_rig']:.3f} | {lo['tr_fit']:.3f} | "
+            f"{r['f_exp_hz']:.3f} | {r['f_paper_sim_hz']:.3f} | {r['f_fit_hz']:.3f} | "
+            f"{r['f_rig_hz']:.3f} | {lo['f_fit_hz']:.3f} |"
         )
-    tr_rig, f_rig = res.mean_errors_pct("rig")
-    tr_x, f_x = res.mean_errors_pct("exact")
-    paper_tr = np.mean([abs(r["tr_paper_sim"] / r["tr_exp"] - 1) for r in res.rows]) * 100
-    paper_f = np.mean([abs(r["f_paper_sim_hz"] / r["f_exp_hz"] - 1) for r in res.rows]) * 100
+    paper_tr = np.mean([pct(r["tr_paper_sim"], r["tr_exp"]) for r in res.rows])
+    paper_f = np.mean([pct(r["f_paper_sim_hz"], r["f_exp_hz"]) for r in res.rows])
+    (tr_fit, f_fit), (tr_rig, f_rig), (tr_lo, f_lo) = (
+        res.mean_errors_pct(k) for k in ("fit", "rig", "loco")
+    )
     lines += [
         "",
-        f"Mean error, ours through the simulated rig: TR {tr_rig:.2f} %, f {f_rig:.2f} % "
-        f"(exact H(f) peak: TR {tr_x:.2f} %, f {f_x:.2f} %); the paper's ADAMS model: "
-        f"TR {paper_tr:.2f} %, f {paper_f:.2f} % (7.9 % / 7.4 % as the paper reports).",
+        "| mean abs error | TR | f |",
+        "|---|---|---|",
+        f"| in-sample, harmonic balance (what is fitted) | {tr_fit:.2f} % | {f_fit:.2f} % |",
+        f"| in-sample, simulated rig sweep (time domain) | {tr_rig:.2f} % | {f_rig:.2f} % |",
+        f"| leave-one-condition-out (refit without it) | {tr_lo:.2f} % | {f_lo:.2f} % |",
+        f"| the paper's ADAMS model | {paper_tr:.2f} % | {paper_f:.2f} % |",
+        "",
+        f"Deterministic: fitted from two different sets of {starts} Latin-hypercube starts "
+        "(seeds 0 and 1), the fitted seat to 4 significant digits:",
+        "",
+        "| seed | cost | C1 min / medium / max [N s/mm] | h min / int / max [mm] | "
+        "K2 [N/mm] | C2 [N s/mm] | cushion damping ratio |",
+        "|---|---|---|---|---|---|---|",
     ]
-    return lines, res
+    for seed, r in enumerate(fits):
+        print(f"table 2 seed {seed}: {r.damper_C1} {r.suspension_height} {r.shared}", flush=True)
+        lines.append(
+            f"| {seed} | {r.cost:.6f} | "
+            + " / ".join(f"{v / 1e3:.4g}" for v in r.damper_C1.values())
+            + " | "
+            + " / ".join(f"{1e3 * v:.4g}" for v in r.suspension_height.values())
+            + f" | {r.shared['K2'] / 1e3:.4g} | {r.shared['C2'] / 1e3:.4g} | "
+            f"{r.cushion_damping_ratio:.4g} |"
+        )
+    bounds = []
+    if res.cushion_damping_ratio <= table2.ZETA_RANGE[0] * (1 + 1e-3):
+        bounds.append(f"the cushion damping ratio at its lower bound {table2.ZETA_RANGE[0]:g}")
+    c1 = list(res.damper_C1.values())
+    if c1[0] == c1[1] or c1[1] == c1[2]:
+        bounds.append("two damping levels on the ordering bound (equal C1)")
+    lines += [
+        "",
+        "Ended on a bound: " + ("; ".join(bounds) if bounds else "nothing") + ".",
+    ]
+    return lines, res, fits
 
 
-def damping_sweep(seat: SeatParams, res: calibration.Table2Result) -> list[str]:
-    """Table 2's behaviour: TR and f against C1 at the intermediate height (Section 4.1)."""
+def damping_valley(seat: SeatParams, res) -> list[str]:
+    """TR and f against C1 at the intermediate height, the Table 2 test (rig sweep)."""
     p = seat.replace(suspension_height=res.suspension_height["intermediate"], **res.shared)
     lines = [
         "| C1 [N s/mm] | " + " | ".join(f"{c:g}" for c in range(1, 16, 2)) + " |",
@@ -99,7 +216,7 @@ def damping_sweep(seat: SeatParams, res: calibration.Table2Result) -> list[str]:
     ]
     f_row, tr_row = ["| f [Hz] |"], ["| peak TR |"]
     for c in range(1, 16, 2):
-        f, tr = model.resonance(p.replace(C1=c * 1e3))
+        f, tr = table2.peak(p.replace(C1=c * 1e3))
         f_row.append(f" {f:.2f} |")
         tr_row.append(f" {tr:.3f} |")
     return lines + ["".join(tr_row), "".join(f_row)]
@@ -112,73 +229,88 @@ def plot_table1(seat: SeatParams, path: Path) -> None:
     import matplotlib.pyplot as plt
 
     table = calibration.read_table_csv(CONFIG / "paper_table1.csv")
-    f = np.geomspace(0.5, 20, 400)
+    f = np.geomspace(0.5, 20, 300)
     fig, ax = plt.subplots(figsize=(7, 4.2))
     ax.plot(table.frequency_hz, table.transmissibility, "ko", label="Table 1 experimental")
-    for mode, style in (("equivalent", "-"), ("none", "--")):
+    ax.plot(
+        f,
+        linearisation.sine_response(seat, f, 0.005).transmissibility,
+        "-",
+        label="default seat, friction (harmonic balance, 5 mm)",
+    )
+    dwell = rig.sine_dwell_transmissibility(seat, table.frequency_hz, 0.005)
+    ax.plot(table.frequency_hz, dwell, "s", mfc="none", label="default seat, 5 mm dwells")
+    for mode, style in (("none", "--"), ("equivalent", ":")):
         ax.plot(
             f,
-            np.abs(model.frequency_response(seat.replace(friction=mode), f)),
+            np.abs(model.frequency_response(seat, f, mode)),
             style,
-            label=f"default seat, friction {mode}",
+            label=f"same seat, friction {mode}",
         )
-    coul = rig.sine_dwell_transmissibility(
-        seat.replace(friction="coulomb"), table.frequency_hz, 0.005
-    )
-    ax.plot(table.frequency_hz, coul, "s", mfc="none", label="default seat, coulomb (5 mm dwell)")
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("transmissibility")
     ax.grid(True, alpha=0.3)
-    ax.legend()
+    ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def air_spring_lines(seat: SeatParams) -> list[str]:
+    lines = [
+        "| load [kg] | ride height [mm] | gauge pressure [bar] | volume [l] | K1 [N/mm] | "
+        "suspension f_n [Hz] |",
+        "|---|---|---|---|---|---|",
+    ]
+    for load, h in ((50.0, 0.215), (55.0, 0.215), (98.0, 0.215), (50.0, 0.17), (50.0, 0.26)):
+        p = seat.replace(load_mass=load, suspension_height=h)
+        st = air_spring.state(p)
+        ks = model.suspension_coefficients(p)[0]
+        fn = math.sqrt(ks / (p.frame_mass + p.load_mass)) / (2 * math.pi)
+        lines.append(
+            f"| {load:g} | {1e3 * h:.0f} | {st.gauge_pressure_pa / 1e5:.2f} | "
+            f"{st.volume_m3 * 1e3:.3f} | {st.stiffness_n_per_m / 1e3:.2f} | {fn:.2f} |"
+        )
+    return lines
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--output", default=str(REPO / "docs/calibration.md"))
     ap.add_argument("--conditions", default=str(CONFIG / "table2_conditions.yaml"))
+    ap.add_argument("--starts", type=int, default=16, help="Table 2 starts per seed")
     args = ap.parse_args(argv)
     tables = json.loads(PAPER.read_text())
     seat = params_from_mapping(load_params_yaml(CONFIG / "default_seat.yaml"))
-    t1_lines, t1_stats = table1(seat, tables)
-    t2_lines, t2 = table2(seat, tables)
-    heavy = calibration.fit_table(
-        calibration.read_table_csv(CONFIG / "paper_table1.csv"),
-        seat.replace(load_mass=75.0),
-        ["K1", "C1", "K2", "C2", "frame_mass"],
-    )
+    table = calibration.read_table_csv(CONFIG / "paper_table1.csv")
+    t1_lines, t1_stats = table1_section(seat, tables)
+    print("table 1:", t1_stats["ours, friction (default)"], t1_stats["ours, leave-one-out"])
+    choice_lines = table1_choices(seat, table)
+    t2_lines, t2, fits = table2_section(seat, tables, args.starts)
     out = Path(args.output)
     img = out.parent / "img"
     img.mkdir(parents=True, exist_ok=True)
     plot_table1(seat, img / "table1.png")
-    conditions = {
-        f"{r['damping_level']}_damping_{r['seat_height']}_height": {
-            "C1": round(r["C1_Ns_per_m"], 1),
-            "suspension_height": round(r["suspension_height_m"], 5),
-            **{k: round(v, 3) for k, v in t2.shared.items()},
-        }
-        for r in t2.rows
-    }
     Path(args.conditions).write_text(
-        "# Paper Table 2 conditions mapped onto the default seat (tools/paper_tables.py).\n"
+        "# Paper Table 2 conditions on the default seat (tools/paper_tables.py, seat_sim.table2).\n"
         "# Each entry overrides the default seat; run with simulate -p NAME=VALUE ...\n"
-        + yaml.safe_dump(conditions, sort_keys=False)
+        + yaml.safe_dump(t2.conditions(), sort_keys=False)
     )
     text = "\n".join(
         [
             "# Calibration against the paper's measurements",
             "",
-            "Produced by `.venv/bin/python tools/paper_tables.py` from the default seat, which is",
-            "itself the output of:",
+            "Produced by `nice -n 10 .venv/bin/python tools/paper_tables.py` from the default "
+            "seat, which is itself the output of `calibrate`'s defaults:",
             "",
             "```",
             "calibrate ros_ws/src/seat_sim/config/paper_table1.csv \\",
-            "  --params-file ros_ws/src/seat_sim/config/seat_geometry.yaml \\",
-            "  --free K1,C1,K2,C2,frame_mass,load_mass \\",
             "  -o ros_ws/src/seat_sim/config/default_seat.yaml",
+            "# = --params-file config/seat_geometry.yaml --free K1,C1,K2 \\",
+            f"#   --cushion-damping-ratio {RATIO:g} --starts 24 --seed 0",
             "```",
+            "",
+            "`tests/test_calibration.py` recomputes the Table 1 and Table 2 numbers below.",
             "",
             "## Default seat",
             "",
@@ -188,60 +320,94 @@ def main(argv=None) -> int:
             "",
             "## Table 1: suspension transmissibility, 5 mm sine dwell",
             "",
-            "Cells: TR (|error| against the experimental value).",
+            "Cells: TR (|error| against the experimental value). `friction (default)`: settled "
+            "time-domain dwells of the friction model (the true model, what `calibrate` "
+            "reports as `in_sample`); `harmonic balance`: the frequency-domain path the fit "
+            "runs on; `leave-one-out`: each point predicted (time domain) by a refit of K1, C1, "
+            "K2 without it (`leave_one_out`); `none` and `equivalent`: the same seat without "
+            "friction and with the paper's linear friction damping (Eq. 11, docs/model.md).",
             "",
             *t1_lines,
             "",
             "![Table 1](img/table1.png)",
             "",
-            "## Table 2: nine conditions through the rig sweep (0.5-20 Hz, 2 m/s^2 r.m.s.)",
+            "## What Table 1 decides and what it cannot",
             "",
-            "Damping levels map to C1 (ordered, Eq. 16 range), seat heights to the suspension "
-            "height and so the scissor angle alpha (ordered); the cushion damping C2 of the "
-            "seat-test configuration is shared by all nine ("
-            + ", ".join(f"{k} = {v:.4g}" for k, v in t2.shared.items())
-            + " SI). Conditions are in "
-            "`config/table2_conditions.yaml`.",
+            "Fitted: K1, C1, K2 (C2 follows K2 at the foam's damping ratio "
+            f"{RATIO:g}). Fixed, from `config/seat_geometry.yaml`: geometry, mu = 0.1, "
+            "presliding 1 mm, masses 27 / 50 kg, the air spring. Each row refits the three on a "
+            "seat that differs in one fixed value (leave-one-out refits too):",
+            "",
+            *choice_lines,
+            "",
+            "- **Masses and cushion damping**: Table 1 fixes the ratio of the frame mass to the "
+            "load together with the cushion damping ratio, not their scale (x 1.5 on both "
+            "masses scales K1, C1, K2 and leaves the errors). A lighter frame needs a less "
+            "damped cushion (the `C2 fitted too` rows): with the 17 kg frame of the old default "
+            "the fit wants a damping ratio far below a foam's. At 0.1 (a polyurethane foam's "
+            "loss factor of 0.2, the low end of realistic) the data put the frame at about 0.54 "
+            "of the load: 27 kg for 50 kg on the cushion, a typical suspended seat. Fitting C2 "
+            "as well, leave-one-out loses the 10 Hz point: only that point pins the cushion's "
+            "damping, so the damping ratio is a physical constant here, not a fit.",
+            "- **K2** = 56.5 N/mm is above Eq. 16's 50 N/mm (the manufacturer's cushion range "
+            "with a person; the Table 1 load is not a person, see Table 2's cushion).",
+            "- **Friction**: mu and the presliding travel trade against K1 (stick carries part "
+            "of the stiffness at small amplitude); mu = 0.1 is the slide's coefficient, and it "
+            "gives the paper's friction effect at 3 and 4 Hz. At 2 Hz our effect is larger "
+            "than the paper's: the frictionless seat resonates near 1.3 Hz, below the paper's "
+            "original model, because stick friction, not the air spring, carries part of the "
+            "stiffness at 5 mm.",
+            "- **Bounds**: every fitting bound is a physical range (calibration.DEFAULT_BOUNDS); "
+            "none is reached (`calibrate --json` lists `on_bound`).",
+            "",
+            "## The air spring at other loads and heights",
+            "",
+            "K1 = 21.66 N/mm is the levelled spring at the reference load (50 kg) and height "
+            "(215 mm); the levelling valve sets the pressure from the load at the ride height "
+            "(docs/model.md, section 5):",
+            "",
+            *air_spring_lines(seat),
+            "",
+            "## Table 2: nine conditions, one seat, rig sweep (0.5-20 Hz, 2 m/s^2 r.m.s.)",
+            "",
+            "Damping levels set C1 (ordered, Eq. 16's range), seat heights the ride height "
+            "(ordered), which acts through the levelled air spring (pressure, volume, effective "
+            "area: the K1 column) and the linkage angle alpha (damper ratio J, slider friction). "
+            "Shared by all nine: the seat-test cushion (K2, its damping ratio). `fit`: the "
+            "harmonic-balance peak under the sweep's amplitude (what is fitted); `rig`: the "
+            "time-domain rig sweep read as a rig reads it; `LOCO`: the condition predicted by "
+            "a refit of all the others. Conditions are in `config/table2_conditions.yaml`.",
             "",
             *t2_lines,
             "",
-            "## What the fit had to assume",
+            "What this fit shows:",
             "",
-            "- The geometry (l1, l2, suspension height, damper angle theta) and the slider friction "
-            "coefficient mu come from `config/seat_geometry.yaml`; Table 1 alone cannot separate mu "
-            "from C1 in the linear friction model (only C1 J^2 (1 + phi) enters). theta = 100 deg "
-            "(the damper leaning back) is what makes the Table 2 resonance rise with seat height "
-            "through alpha.",
-            f"- With 75 kg resting on the cushion and K2 inside Eq. 16 (<= 50 N/mm), no setting "
-            f"reaches the Table 1 targets (best found, fitting K1, C1, K2, C2, m1: mean "
-            f"{heavy.mean_error_pct:.1f} %, max {heavy.max_error_pct:.1f} %): Table 1's "
-            "slow roll-off above 4 Hz needs a higher cushion mode. The fit settles on an "
-            "effective cushion-borne mass at its 50 kg bound (the share of a 75 kg-class load the "
-            "cushion carries dynamically, with the frame taking the rest); treat m1/m2 as "
-            "effective modal masses, not weighed ones.",
-            "- The Table 2 seat-test configuration shares one cushion damping C2 across the nine "
-            "conditions, which differs from the suspension test of Table 1.",
-            "- `coulomb` mode on the same seat (no refit) is shown for reference; it is "
-            "amplitude dependent and not what Table 1 was calibrated with.",
+            "- The seat-test cushion differs from Table 1's (documented, issue 9 allows it): "
+            "the max-damping rows resonate at 3.6 Hz with TR 1.3, a heavily damped cushion "
+            "mode on a nearly locked suspension, which the Table 1 load cannot give.",
+            "- The min and medium damping levels: the measurements differ by under 6 % except "
+            "at the max height (1.426 against 1.208), and there in the opposite direction to "
+            "the min height (1.156 against 1.182). No single C1 ordering reproduces both; "
+            "if the fit above makes them (nearly) equal, that is why. A likely cause not in "
+            "the model: at the max height the min-damping seat's travel reaches the top end "
+            "stop under the sweep.",
+            "- The area gradient of the air spring is not identifiable from these data "
+            "(fitted, it runs to either bound at the same cost): the seat's documented value "
+            "is used.",
+            "- The rig's resonance frequency is the maximum of a flat, slightly rough curve "
+            "(the friction's harmonics): it can sit several per cent from the harmonic "
+            "balance's while the peak TR agrees within about 1 %.",
             "",
-            "## Section 4.1: the damping valley",
+            "## The damping valley (Section 4.1)",
             "",
-            "Peak TR and resonance frequency against C1 at the intermediate height "
-            "(exact response):",
+            "Peak TR and resonance frequency against C1 at the intermediate height, Table 2's "
+            "seat-test cushion, under the rig sweep (harmonic balance):",
             "",
-            *damping_sweep(seat, t2),
+            *damping_valley(seat, t2),
             "",
         ]
     )
     out.write_text(text + "\n")
-    print(
-        f"Table 1 default seat: {t1_stats['ours, equivalent (default)']}; "
-        f"friction none: {t1_stats['ours, none']}"
-    )
-    print(
-        f"Table 2 mean errors (rig): TR {t2.mean_errors_pct('rig')[0]:.2f} %, "
-        f"f {t2.mean_errors_pct('rig')[1]:.2f} %"
-    )
     print(f"wrote {out}")
     return 0
 

@@ -434,6 +434,8 @@ def run(args, out: Path) -> int:
             if args.paper_pipeline
             else [arg for k, v in IMPROVED_PIPELINE.items() for arg in ("-p", f"{k}:={v}")]
         )
+        # the optimizer verifies every answer on the simulator's own model (the friction model)
+        opt_params += ["-p", f"friction:={report.SeatParams().friction}"]
         procs.start("optimizer", ["optimizer", "--ros-args", *opt_params])
         procs.start(
             "record_bag",

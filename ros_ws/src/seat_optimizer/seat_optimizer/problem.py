@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from pymoo.core.problem import Problem
 
-from seat_sim import model
+from seat_sim import air_spring, model
 from seat_sim.params import FRICTION_MODES, SeatParams
 
 DESIGN_VARIABLES = ("K1", "C1", "K2", "C2")
@@ -336,10 +336,13 @@ def exact_objectives_batch(
     if friction not in model.LINEAR_MODES:
         raise ValueError(f"exact objectives need a linear friction mode, not '{friction}'")
     X = np.atleast_2d(np.asarray(X, float))
-    # k_s and c_s are linear in K1 and C1 (lever ratio squared, damper velocity ratio squared
-    # times the friction factor): take the factors from the model itself
+    # c_s is linear in C1 (damper velocity ratio squared times the friction factor); k_s is
+    # the lever ratio squared times the air spring's stiffness at the seat's load and ride
+    # height for each design K1 (seat_sim.air_spring): take both from the model itself
     ks1, cs1 = model.suspension_coefficients(base.replace(K1=1.0e4, C1=1.0e3), friction)
-    ks = to_si(X[:, 0]) * (ks1 / 1.0e4)
+    ks = air_spring.stiffness_of_designs(base, to_si(X[:, 0])) * (
+        ks1 / air_spring.stiffness(base.replace(K1=1.0e4))
+    )
     cs = to_si(X[:, 1]) * (cs1 / 1.0e3)
     K2, C2 = to_si(X[:, 2]), to_si(X[:, 3])
     m1, m2 = base.frame_mass, base.load_mass

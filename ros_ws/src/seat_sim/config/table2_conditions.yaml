@@ -1,38 +1,47 @@
-# Paper Table 2 conditions mapped onto the default seat (tools/paper_tables.py).
+# Paper Table 2 conditions on the default seat (tools/paper_tables.py, seat_sim.table2).
 # Each entry overrides the default seat; run with simulate -p NAME=VALUE ...
 min_damping_min_height:
-  C1: 6461.1
-  suspension_height: 0.13271
-  C2: 1127.53
+  C1: 5374.0
+  suspension_height: 0.1771
+  K2: 47290.0
+  C2: 307.6
 min_damping_intermediate_height:
-  C1: 6461.1
-  suspension_height: 0.19193
-  C2: 1127.53
+  C1: 5374.0
+  suspension_height: 0.1901
+  K2: 47290.0
+  C2: 307.6
 min_damping_max_height:
-  C1: 6461.1
-  suspension_height: 0.2399
-  C2: 1127.53
+  C1: 5374.0
+  suspension_height: 0.2011
+  K2: 47290.0
+  C2: 307.6
 medium_damping_min_height:
-  C1: 6589.2
-  suspension_height: 0.13271
-  C2: 1127.53
+  C1: 5374.0
+  suspension_height: 0.1771
+  K2: 47290.0
+  C2: 307.6
 medium_damping_intermediate_height:
-  C1: 6589.2
-  suspension_height: 0.19193
-  C2: 1127.53
+  C1: 5374.0
+  suspension_height: 0.1901
+  K2: 47290.0
+  C2: 307.6
 medium_damping_max_height:
-  C1: 6589.2
-  suspension_height: 0.2399
-  C2: 1127.53
+  C1: 5374.0
+  suspension_height: 0.2011
+  K2: 47290.0
+  C2: 307.6
 max_damping_min_height:
-  C1: 14104.7
-  suspension_height: 0.13271
-  C2: 1127.53
+  C1: 6955.0
+  suspension_height: 0.1771
+  K2: 47290.0
+  C2: 307.6
 max_damping_intermediate_height:
-  C1: 14104.7
-  suspension_height: 0.19193
-  C2: 1127.53
+  C1: 6955.0
+  suspension_height: 0.1901
+  K2: 47290.0
+  C2: 307.6
 max_damping_max_height:
-  C1: 14104.7
-  suspension_height: 0.2399
-  C2: 1127.53
+  C1: 6955.0
+  suspension_height: 0.2011
+  K2: 47290.0
+  C2: 307.6

@@ -884,7 +884,9 @@ class BagReader:
         except BagError:
             raise
         except Exception as exc:
-            raise BagError(f"cannot read bag '{p}': {_reason(exc)}") from None
+            raise BagError(
+                f"cannot read bag '{p}' (corrupt or not a bag): {_reason(exc)}"
+            ) from None
         self._reader = reader
         self._conns: dict[str, list[Any]] = {}
         for conn in reader.connections:
@@ -971,7 +973,9 @@ class BagReader:
         except BagError:
             raise
         except Exception as exc:
-            raise BagError(f"cannot read bag '{self.path}': {_reason(exc)}") from None
+            raise BagError(
+                f"cannot read bag '{self.path}' (corrupt data): {_reason(exc)}"
+            ) from None
 
     def messages(
         self,

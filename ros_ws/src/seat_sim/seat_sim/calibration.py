@@ -1,11 +1,13 @@
 """Fit seat model parameters to measured transmissibility (paper Tables 1 and 2).
 
 A measured table is frequencies, TR values and the excitation it was measured under.
-The model side reproduces that protocol: exact |H(f)| for the linear friction modes
-(a settled dwell or a slow sweep of a linear seat reads |H|), simulated sine dwells or a
-replayed floor record for the `coulomb` mode. Fitting is multi-start bounded least
+The model side reproduces that protocol: exact |H(f)| for the linear friction modes;
+for the `coulomb` (friction) mode, settled time-domain sine dwells, the rig sweep or a
+replayed floor record (the true model), and for sine tables the harmonic-balance response
+(linearisation.sine_response) that the fit runs on. Fitting is multi-start bounded least
 squares (scipy.optimize.least_squares, starts from a scipy.stats.qmc Latin hypercube) on
-relative TR errors, in log-parameter space.
+relative TR errors, in log-parameter space; leave-one-out refits every free parameter
+without each point in turn and predicts it with the true model (docs/calibration.md).
 """
 
 from __future__ import annotations
@@ -19,24 +21,29 @@ import numpy as np
 import scipy.optimize
 import scipy.stats.qmc
 
-from . import model, rig
+from . import linearisation, model, rig
 from .params import PARAM_SPECS, SeatParams
 
-# Eq. 16 (manufacturer ranges; the second is C1, mislabelled C2 in the paper) in SI, and
-# plausibility ranges for the other parameters a user may free.
+# Fitting bounds in SI: physical plausibility, wider than the design ranges of Eq. 16
+# (K1 20-90 N/mm, C1 1-15 N s/mm, K2 10-50 N/mm, C2 0.1-3 N s/mm, which bound the
+# optimizer, not what a measured seat may be). docs/calibration.md gives their sources.
 DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
-    "K1": (20e3, 90e3),
-    "C1": (1e3, 15e3),
-    "K2": (10e3, 50e3),
-    "C2": (100.0, 3e3),
-    "frame_mass": (10.0, 40.0),
-    "load_mass": (50.0, 90.0),
-    "mu": (0.01, 0.5),
+    "K1": (5e3, 3e5),  # air spring: 5-300 N/mm
+    "C1": (100.0, 3e4),  # seat dampers: 0.1-30 N s/mm
+    "K2": (5e3, 3e5),  # foam cushion under a seated load: 5-300 N/mm
+    "C2": (10.0, 5e3),
+    "frame_mass": (5.0, 80.0),
+    "load_mass": (20.0, 150.0),
+    "mu": (0.005, 0.5),
     "theta": (0.3, 2.8),
     "suspension_height": (0.05, 0.30),
-    "presliding_displacement": (5e-5, 2e-3),
+    "presliding_displacement": (2e-5, 5e-3),
     "l2": (0.1, 0.3),
+    "air_spring_area_gradient": (-0.05, 0.05),
 }
+# The cushion damping ratio of a polyurethane foam seat cushion: loss factor 0.2 -> 0.1.
+FOAM_DAMPING_RATIO = 0.1
+REPORTED_DIGITS = 4  # significant digits of fitted parameters
 
 
 @dataclass
@@ -52,6 +59,13 @@ class MeasuredTable:
     transmissibility: np.ndarray
     excitation: dict = field(default_factory=lambda: {"kind": "sine", "amplitude_m": 0.005})
     source: str = ""
+
+    def subset(self, keep) -> MeasuredTable:
+        """The table restricted to the points `keep` (indices or a mask); a record keeps
+        its whole floor and seat series."""
+        return MeasuredTable(
+            self.frequency_hz[keep], self.transmissibility[keep], self.excitation, self.source
+        )
 
 
 def read_table_csv(path: str | Path, excitation: dict | None = None) -> MeasuredTable:
@@ -101,17 +115,23 @@ def table_from_records(
 
 
 def model_transmissibility(
-    params: SeatParams, table: MeasuredTable, friction: str | None = None
+    params: SeatParams, table: MeasuredTable, friction: str | None = None, fast: bool = False
 ) -> np.ndarray:
-    """The model's TR at the table's frequencies under the table's excitation."""
+    """The model's TR at the table's frequencies under the table's excitation.
+
+    `fast`: for the friction mode and a sine table, the harmonic-balance response instead
+    of simulated dwells (what the fit runs on; the two agree within about 1 %).
+    """
     mode = friction or params.friction
     if mode in model.LINEAR_MODES:
         return np.abs(model.frequency_response(params, table.frequency_hz, mode))
     kind = table.excitation.get("kind")
     if kind == "sine":
-        return rig.sine_dwell_transmissibility(
-            params, table.frequency_hz, table.excitation["amplitude_m"], friction=mode
-        )
+        amp = table.excitation["amplitude_m"]
+        if fast:
+            p = params.replace(friction=mode)
+            return linearisation.sine_response(p, table.frequency_hz, amp).transmissibility
+        return rig.sine_dwell_transmissibility(params, table.frequency_hz, amp, friction=mode)
     if kind == "record":
         fs = table.excitation["fs"]
         floor = table.excitation["floor"]
@@ -132,17 +152,24 @@ def model_transmissibility(
     raise ValueError(f"unknown excitation kind '{kind}' for calibration")
 
 
+def errors_pct(model_tr, measured) -> np.ndarray:
+    return 100.0 * np.abs(np.asarray(model_tr) / np.asarray(measured) - 1.0)
+
+
 @dataclass
 class CalibrationResult:
     params: SeatParams
     free: list[str]
     table: MeasuredTable
-    fitted: np.ndarray
+    fitted: np.ndarray  # the true model's TR at the table's points
     friction: str
+    on_bound: list[dict] = field(default_factory=list)  # {"name", "value", "bound"}
+    fitted_fast: np.ndarray | None = None  # what the fit ran on, where it differs
+    cushion_damping_ratio: float | None = None
 
     @property
     def errors_pct(self) -> np.ndarray:
-        return 100.0 * np.abs(self.fitted / self.table.transmissibility - 1.0)
+        return errors_pct(self.fitted, self.table.transmissibility)
 
     @property
     def mean_error_pct(self) -> float:
@@ -153,6 +180,90 @@ class CalibrationResult:
         return float(np.max(self.errors_pct))
 
 
+def tie_cushion_damping(p: SeatParams, ratio: float | None) -> SeatParams:
+    """C2 = 2 zeta sqrt(K2 m2): the cushion at a given damping ratio (None: unchanged)."""
+    if ratio is None:
+        return p
+    return p.replace(C2=2.0 * ratio * math.sqrt(p.K2 * p.load_mass))
+
+
+class _Fit:
+    """The least-squares problem of fitting `free` parameters of `base` to a table."""
+
+    def __init__(self, table, base, free, bounds, mode, cushion_damping_ratio):
+        bounds = {**DEFAULT_BOUNDS, **(bounds or {})}
+        for name in free:
+            if name not in PARAM_SPECS or PARAM_SPECS[name].choices is not None:
+                raise ValueError(f"cannot fit '{name}': not a numeric seat parameter")
+            if name not in bounds:
+                raise ValueError(f"no fitting bounds for '{name}'; give them explicitly")
+        if cushion_damping_ratio is not None and "C2" in free:
+            raise ValueError("C2 follows K2 at the cushion damping ratio: do not free it too")
+        self.table, self.base, self.free, self.mode = table, base, list(free), mode
+        self.ratio = cushion_damping_ratio
+        self.bounds = {n: bounds[n] for n in free}
+        lo = np.array([bounds[n][0] for n in free], float)
+        hi = np.array([bounds[n][1] for n in free], float)
+        # log space for strictly positive ranges, linear otherwise (e.g. mu from 0)
+        self.logs = lo > 0
+        self.tlo = np.where(self.logs, np.log(np.maximum(lo, 1e-300)), lo)
+        self.thi = np.where(self.logs, np.log(np.maximum(hi, 1e-300)), hi)
+        self.fast = mode not in model.LINEAR_MODES and table.excitation.get("kind") == "sine"
+
+    def values(self, t) -> np.ndarray:
+        return np.where(self.logs, np.exp(t), t)
+
+    def params(self, t, digits: int | None = None) -> SeatParams:
+        vals = self.values(t)
+        if digits:
+            vals = [_round_sig(float(v), digits) for v in vals]
+        p = self.base.replace(friction=self.mode, **{n: float(v) for n, v in zip(self.free, vals)})
+        p = tie_cushion_damping(p, self.ratio)
+        if digits and self.ratio is not None:
+            p = p.replace(C2=_round_sig(p.C2, digits))
+        return p
+
+    def residual(self, t, keep=None) -> np.ndarray:
+        table = self.table if keep is None else self.table.subset(keep)
+        try:
+            p = self.params(t)
+        except ValueError:
+            return np.full(len(table.frequency_hz), 10.0)
+        tr = model_transmissibility(p, table, self.mode, fast=self.fast)
+        return tr / table.transmissibility - 1.0
+
+    def solve(self, starts_t, keep=None):
+        best = None
+        for t0 in starts_t:
+            sol = scipy.optimize.least_squares(
+                self.residual,
+                np.clip(t0, self.tlo, self.thi),
+                bounds=(self.tlo, self.thi),
+                x_scale=(self.thi - self.tlo) / 4,
+                diff_step=1e-5,
+                xtol=1e-12,
+                ftol=1e-12,
+                gtol=1e-12,
+                kwargs={"keep": keep},
+            )
+            if best is None or sol.cost < best.cost - 1e-14:
+                best = sol
+        return best
+
+    def latin_starts(self, n: int, seed: int) -> np.ndarray:
+        sampler = scipy.stats.qmc.LatinHypercube(d=len(self.free), seed=seed)
+        return scipy.stats.qmc.scale(sampler.random(n), self.tlo, self.thi)
+
+    def on_bound(self, p: SeatParams) -> list[dict]:
+        out = []
+        for name, (lo, hi) in self.bounds.items():
+            v = getattr(p, name)
+            for bound in (lo, hi):
+                if abs(v - bound) <= 1e-3 * max(abs(bound), 1e-12):
+                    out.append({"name": name, "value": v, "bound": bound})
+        return out
+
+
 def fit_table(
     table: MeasuredTable,
     base: SeatParams,
@@ -161,162 +272,61 @@ def fit_table(
     friction: str | None = None,
     starts: int = 24,
     seed: int = 0,
+    cushion_damping_ratio: float | None = None,
 ) -> CalibrationResult:
-    """Fit `free` parameters of `base` to the table (relative TR error, least squares)."""
+    """Fit `free` parameters of `base` to the table (relative TR error, least squares).
+
+    cushion_damping_ratio: C2 follows K2 (and m2) at this damping ratio instead of being
+    fixed or fitted (a foam's loss factor, not a free parameter).
+    """
     mode = friction or base.friction
-    bounds = {**DEFAULT_BOUNDS, **(bounds or {})}
-    for name in free:
-        if name not in PARAM_SPECS or PARAM_SPECS[name].choices is not None:
-            raise ValueError(f"cannot fit '{name}': not a numeric seat parameter")
-        if name not in bounds:
-            raise ValueError(f"no fitting bounds for '{name}'; give them explicitly")
-    lo = np.array([bounds[n][0] for n in free], float)
-    hi = np.array([bounds[n][1] for n in free], float)
-    # log space for strictly positive ranges, linear otherwise (e.g. mu from 0)
-    logs = lo > 0
-    tlo = np.where(logs, np.log(np.maximum(lo, 1e-300)), lo)
-    thi = np.where(logs, np.log(hi), hi)
-
-    def params_of(t):
-        vals = np.where(logs, np.exp(t), t)
-        return base.replace(friction=mode, **{n: float(v) for n, v in zip(free, vals)})
-
-    def residual(t):
-        try:
-            p = params_of(t)
-        except ValueError:
-            return np.full(len(table.frequency_hz), 10.0)
-        return model_transmissibility(p, table, mode) / table.transmissibility - 1.0
-
-    sampler = scipy.stats.qmc.LatinHypercube(d=len(free), seed=seed)
-    starts_t = scipy.stats.qmc.scale(sampler.random(starts), tlo, thi)
-    best = None
-    for t0 in starts_t:
-        sol = scipy.optimize.least_squares(
-            residual, t0, bounds=(tlo, thi), x_scale=(thi - tlo) / 4, diff_step=1e-4
-        )
-        if best is None or sol.cost < best.cost:
-            best = sol
-    # report to 5 significant digits (no false precision); the table is recomputed with them
-    p = base.replace(
-        friction=mode,
-        **{n: _round_sig(float(v)) for n, v in zip(free, np.where(logs, np.exp(best.x), best.x))},
+    problem = _Fit(table, base, free, bounds, mode, cushion_damping_ratio)
+    best = problem.solve(problem.latin_starts(starts, seed))
+    # 4 significant digits (no false precision: a table of 10 points fixes the optimum to
+    # about 1e-4, and different starts agree there); the table is recomputed with them
+    p = problem.params(best.x, digits=REPORTED_DIGITS)
+    fast = model_transmissibility(p, table, mode, fast=True) if problem.fast else None
+    return CalibrationResult(
+        p,
+        list(free),
+        table,
+        model_transmissibility(p, table, mode),
+        mode,
+        problem.on_bound(p),
+        fast,
+        cushion_damping_ratio,
     )
-    return CalibrationResult(p, list(free), table, model_transmissibility(p, table, mode), mode)
 
 
-def _round_sig(value: float, digits: int = 5) -> float:
+def leave_one_out(
+    result: CalibrationResult,
+    bounds: dict[str, tuple[float, float]] | None = None,
+    starts: int = 6,
+    seed: int = 0,
+) -> tuple[np.ndarray, list[SeatParams]]:
+    """(TR predicted at each point by a refit without it, the refitted seats).
+
+    Every free parameter is refitted on the other points (from the full fit and `starts`
+    Latin-hypercube starts); the held-out point is predicted with the true model.
+    """
+    t = result.table
+    n = len(t.frequency_hz)
+    base = result.params
+    problem = _Fit(t, base, result.free, bounds, result.friction, result.cushion_damping_ratio)
+    t_full = np.array([getattr(base, k) for k in result.free], float)
+    t_full = np.where(problem.logs, np.log(np.maximum(t_full, 1e-300)), t_full)
+    starts_t = np.vstack([t_full[None, :], problem.latin_starts(starts, seed)])
+    predicted, seats = np.empty(n), []
+    for k in range(n):
+        keep = np.arange(n) != k
+        sol = problem.solve(starts_t, keep=keep)
+        p = problem.params(sol.x)
+        predicted[k] = model_transmissibility(p, t.subset([k]), result.friction)[0]
+        seats.append(p)
+    return predicted, seats
+
+
+def _round_sig(value: float, digits: int = REPORTED_DIGITS) -> float:
     if value == 0 or not math.isfinite(value):
         return value
     return round(value, digits - 1 - int(math.floor(math.log10(abs(value)))))
-
-
-# ----------------------------------------------------------------------------- Table 2
-LEVELS = ("min", "medium", "max")
-HEIGHTS = ("min", "intermediate", "max")
-
-
-@dataclass
-class Table2Result:
-    damper_C1: dict[str, float]  # damping level -> C1 [N s/m]
-    suspension_height: dict[str, float]  # seat height level -> [m]
-    shared: dict[str, float]
-    rows: list[dict]  # per condition: exp/sim TR and f, errors
-
-    def mean_errors_pct(self, key: str = "rig") -> tuple[float, float]:
-        tr = np.mean([r[f"tr_err_{key}_pct"] for r in self.rows])
-        f = np.mean([r[f"f_err_{key}_pct"] for r in self.rows])
-        return float(tr), float(f)
-
-
-def condition_params(base: SeatParams, c1: float, height: float, shared: dict) -> SeatParams:
-    return base.replace(C1=c1, suspension_height=height, **shared)
-
-
-def fit_table2(
-    base: SeatParams,
-    rows: list,
-    shared_free: tuple[str, ...] = ("C2",),
-    starts: int = 64,
-    seed: int = 0,
-    rig_fs: float = 200.0,
-    rig_duration_s: float = 120.0,
-) -> Table2Result:
-    """Map the nine damping-level x seat-height conditions of Table 2 to model settings.
-
-    Free: C1 per damping level (Eq. 16 range), the suspension height per seat-height level
-    (ordered min < intermediate < max, so seat height acts through the scissor angle), and
-    `shared_free` parameters common to all nine. Fitted on the exact peak (linear modes);
-    then every condition is run through the simulated rig sweep (0.5-20 Hz, 2 m/s^2 r.m.s.)
-    and read as a rig reads it; both are reported.
-    """
-    tr_exp = np.array([r[3] for r in rows], float)
-    f_exp = np.array([r[6] for r in rows], float)
-    lv = {k: i for i, k in enumerate(LEVELS)}
-    hv = {k: i for i, k in enumerate(HEIGHTS)}
-    c1_lo, c1_hi = DEFAULT_BOUNDS["C1"]
-    h_lo, h_hi = 0.05, min(0.3, 0.95 * (base.l1 + base.l2))
-    sh_b = [DEFAULT_BOUNDS[n] for n in shared_free]
-    # t = [log C1_min, dlog C1 x2, h_min, dh x2, log shared...]: both orderings enforced
-    tlo = np.array([math.log(c1_lo), 0.0, 0.0, h_lo, 0.0, 0.0] + [math.log(b[0]) for b in sh_b])
-    thi = np.array([math.log(c1_hi), 1.5, 1.5, h_hi, 0.1, 0.1] + [math.log(b[1]) for b in sh_b])
-
-    def unpack(t):
-        c1 = np.exp(np.cumsum(t[:3]))
-        h = np.cumsum(t[3:6])
-        shared = {n: float(math.exp(v)) for n, v in zip(shared_free, t[6:])}
-        return c1, h, shared
-
-    def residual(t):
-        c1, h, shared = unpack(t)
-        if h[-1] > h_hi or c1[-1] > c1_hi:
-            return np.full(18, 10.0)
-        out = []
-        for r, te, fe in zip(rows, tr_exp, f_exp):
-            try:
-                p = condition_params(base, c1[lv[r[0]]], h[hv[r[1]]], shared)
-                f, tr = model.resonance(p)
-            except ValueError:
-                return np.full(18, 10.0)
-            out += [tr / te - 1, f / fe - 1]
-        return np.array(out)
-
-    sampler = scipy.stats.qmc.LatinHypercube(d=len(tlo), seed=seed)
-    best = None
-    for t0 in scipy.stats.qmc.scale(sampler.random(starts), tlo, thi):
-        sol = scipy.optimize.least_squares(residual, t0, bounds=(tlo, thi), x_scale=(thi - tlo) / 4)
-        if best is None or sol.cost < best.cost:
-            best = sol
-    c1, h, shared = unpack(best.x)
-    out_rows = []
-    for r, te, fe in zip(rows, tr_exp, f_exp):
-        p = condition_params(base, c1[lv[r[0]]], h[hv[r[1]]], shared)
-        f_x, tr_x = model.resonance(p)
-        _, f_r, tr_r = rig.sweep_transmissibility(p, fs=rig_fs, duration_s=rig_duration_s)
-        out_rows.append(
-            {
-                "damping_level": r[0],
-                "seat_height": r[1],
-                "C1_Ns_per_m": float(c1[lv[r[0]]]),
-                "suspension_height_m": float(h[hv[r[1]]]),
-                "alpha_deg": math.degrees(p.alpha),
-                "tr_exp": float(te),
-                "tr_exact": tr_x,
-                "tr_rig": tr_r,
-                "f_exp_hz": float(fe),
-                "f_exact_hz": f_x,
-                "f_rig_hz": f_r,
-                "tr_err_exact_pct": 100 * abs(tr_x / te - 1),
-                "f_err_exact_pct": 100 * abs(f_x / fe - 1),
-                "tr_err_rig_pct": 100 * abs(tr_r / te - 1),
-                "f_err_rig_pct": 100 * abs(f_r / fe - 1),
-                "tr_paper_sim": float(r[2]),
-                "f_paper_sim_hz": float(r[5]),
-            }
-        )
-    return Table2Result(
-        {k: float(c1[i]) for k, i in lv.items()},
-        {k: float(h[i]) for k, i in hv.items()},
-        shared,
-        out_rows,
-    )

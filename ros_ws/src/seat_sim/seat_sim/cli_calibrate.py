@@ -1,10 +1,13 @@
 """`calibrate`: fit seat model parameters to a measured transmissibility table or a bag.
 
-    calibrate TABLE.csv --excitation sine --amplitude-mm 5 --free K1,C1,K2,C2 -o seat.yaml
+    calibrate TABLE.csv --excitation sine --amplitude-mm 5 --free K1,C1,K2 -o seat.yaml
     calibrate --bag BAG --floor-topic /seat/floor/imu --seat-topic /seat/cushion/imu -o seat.yaml
 
 Writes a ROS 2 params YAML (all seat parameters, usable as --params-file of `simulator`
-and `simulate`), and optionally a Markdown report with the fitted table and a PNG plot.
+and `simulate`), and optionally a JSON summary (in-sample and leave-one-out errors,
+parameters that ended on a bound), a Markdown report and a PNG plot. The defaults are the
+command that made the default seat: `calibrate config/paper_table1.csv -o ...` starts from
+config/seat_geometry.yaml, fits K1, C1, K2 with C2 at the foam's damping ratio.
 """
 
 from __future__ import annotations
@@ -18,7 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import calibration, model
+from . import calibration, linearisation, model
+from .calibration import FOAM_DAMPING_RATIO
 from .params import (
     FRICTION_MODES,
     SeatParams,
@@ -27,6 +31,7 @@ from .params import (
     parse_value,
     save_params_yaml,
 )
+from .resources import config_path
 from .staged_outputs import run_cli
 
 PROG = "calibrate"
@@ -58,8 +63,22 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--rms", type=float, default=2.0, help="sweep acceleration r.m.s. [m/s^2]")
     ap.add_argument(
         "--free",
-        default="K1,C1,K2,C2,frame_mass,load_mass",
-        help="comma-separated parameters to fit",
+        default="K1,C1,K2",
+        help="comma-separated parameters to fit (default K1,C1,K2)",
+    )
+    ap.add_argument(
+        "--cushion-damping-ratio",
+        default=str(FOAM_DAMPING_RATIO),
+        metavar="ZETA|off",
+        help="C2 follows K2 and the load at this cushion damping ratio, C2 = 2 zeta "
+        f"sqrt(K2 m2) (default {FOAM_DAMPING_RATIO:g}: foam); off keeps or fits C2 itself",
+    )
+    ap.add_argument(
+        "--leave-one-out",
+        choices=("auto", "on", "off"),
+        default="auto",
+        help="refit without each point and predict it (auto: on unless the fit runs "
+        "time-domain simulations, i.e. a bag or sweep table in the friction mode)",
     )
     ap.add_argument(
         "--bound",
@@ -69,11 +88,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="fitting bounds in SI (defaults: Eq. 16 for K1..C2)",
     )
     ap.add_argument("--friction", choices=FRICTION_MODES, default=None)
-    ap.add_argument("--params-file", help="ROS 2 params YAML with the starting seat")
+    ap.add_argument(
+        "--params-file",
+        help="ROS 2 params YAML with the starting seat (default: the package's "
+        "config/seat_geometry.yaml)",
+    )
     ap.add_argument("-p", dest="overrides", action="append", default=[], metavar="NAME=VALUE")
     ap.add_argument("--starts", type=int, default=24, help="multi-start count (default 24)")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("-o", "--output", required=True, help="params YAML to write")
+    ap.add_argument("-o", "--output", help="params YAML to write")
     ap.add_argument("--report", help="Markdown report to write")
     ap.add_argument("--plot", help="PNG of measured vs fitted transmissibility")
     ap.add_argument("--json", help="JSON summary to write")
@@ -116,8 +139,8 @@ def _excitation(args, table_path: Path | None) -> dict:
 
 def _base_params(args) -> SeatParams:
     values = {}
-    if args.params_file:
-        values.update(load_ros_parameters(args.params_file))
+    params_file = args.params_file or config_path("seat_geometry.yaml")
+    values.update(load_ros_parameters(params_file))
     values = {k: v for k, v in values.items() if k in SeatParams.__dataclass_fields__}
     for item in args.overrides:
         name, sep, text = item.partition("=")
@@ -209,11 +232,14 @@ def write_plot(path: Path, result: calibration.CalibrationResult, compare: dict)
     fig, ax = plt.subplots(figsize=(7, 4.2))
     ax.plot(t.frequency_hz, t.transmissibility, "ko", label="measured")
     ax.plot(t.frequency_hz, result.fitted, "s", mfc="none", label=f"fitted ({result.friction})")
+    f = np.geomspace(min(0.5, t.frequency_hz.min()), max(20.0, t.frequency_hz.max()), 400)
     if result.friction in model.LINEAR_MODES:
-        f = np.geomspace(min(0.5, t.frequency_hz.min()), max(20.0, t.frequency_hz.max()), 400)
         ax.plot(
             f, np.abs(model.frequency_response(result.params, f)), "-", lw=1, label="fitted |H(f)|"
         )
+    elif t.excitation.get("kind") == "sine":
+        curve = linearisation.sine_response(result.params, f, t.excitation["amplitude_m"])
+        ax.plot(f, curve.transmissibility, "-", lw=1, label="fitted, harmonic balance")
     for name, vals in compare.items():
         ax.plot(t.frequency_hz, vals, "x--", lw=0.8, label=name)
     ax.set_xlabel("frequency [Hz]")
@@ -237,6 +263,30 @@ def _atomic_write(path: Path, writer) -> None:
         raise
 
 
+def _cushion_ratio(args) -> float | None:
+    text = str(args.cushion_damping_ratio).strip().lower()
+    if text == "off":
+        return None
+    try:
+        ratio = float(text)
+    except ValueError:
+        raise CliError(f"--cushion-damping-ratio must be a number or off, got {text!r}") from None
+    if not 0.0 < ratio < 5.0:
+        raise CliError(f"--cushion-damping-ratio must lie in (0, 5), got {ratio:g}")
+    return ratio
+
+
+def _loo_wanted(args, table, friction: str) -> bool:
+    if args.leave_one_out != "auto":
+        return args.leave_one_out == "on"
+    return friction in model.LINEAR_MODES or table.excitation.get("kind") == "sine"
+
+
+def _stats(errors) -> dict:
+    e = np.asarray(errors, float)
+    return {"mean_pct": float(e.mean()), "max_pct": float(e.max()), "errors_pct": e.tolist()}
+
+
 def run(args) -> dict:
     base = _base_params(args)
     free = [n.strip() for n in args.free.split(",") if n.strip()]
@@ -244,27 +294,57 @@ def run(args) -> dict:
         raise CliError("--free names no parameter")
     if args.starts < 1 or args.starts > 1000:
         raise CliError("--starts must be between 1 and 1000")
+    if not (args.output or args.json or args.report or args.plot):
+        raise CliError("nothing to write: give -o, --json, --report or --plot")
+    ratio = _cushion_ratio(args)
+    if ratio is not None and "C2" in free:
+        ratio = None  # C2 itself is fitted
     table = _load_table(args)
+    bounds = _bounds(args)
     result = calibration.fit_table(
-        table, base, free, _bounds(args), starts=args.starts, seed=args.seed
+        table,
+        base,
+        free,
+        bounds,
+        starts=args.starts,
+        seed=args.seed,
+        cushion_damping_ratio=ratio,
     )
+    warnings = [
+        f"{b['name']} = {b['value']:.5g} ended on its fitting bound {b['bound']:.5g}"
+        for b in result.on_bound
+    ]
+    loo = None
+    if _loo_wanted(args, table, result.friction):
+        predicted, _ = calibration.leave_one_out(result, bounds, seed=args.seed)
+        loo = {
+            **_stats(calibration.errors_pct(predicted, table.transmissibility)),
+            "predicted": predicted.tolist(),
+        }
     compare = {}
     if result.friction != "none":
         compare["same seat, friction none"] = calibration.model_transmissibility(
             result.params.replace(friction="none"), table
         )
-    out = Path(args.output)
-    outputs = [
-        (
-            out,
-            lambda p: save_params_yaml(
-                p,
-                result.params,
-                header=f"seat calibrated by: calibrate {' '.join(sys.argv[1:])}\n"
-                f"mean |error| {result.mean_error_pct:.2f} %, max {result.max_error_pct:.2f} %",
-            ),
+    outputs = []
+    if args.output:
+        outputs.append(
+            (
+                Path(args.output),
+                lambda p: save_params_yaml(
+                    p,
+                    result.params,
+                    header=f"seat calibrated by: calibrate {' '.join(sys.argv[1:])}\n"
+                    f"mean |error| {result.mean_error_pct:.2f} %, max "
+                    f"{result.max_error_pct:.2f} %"
+                    + (
+                        f"; leave-one-out mean {loo['mean_pct']:.2f} %, max {loo['max_pct']:.2f} %"
+                        if loo
+                        else ""
+                    ),
+                ),
+            )
         )
-    ]
     if args.report:
         outputs.append((Path(args.report), lambda p: write_report(p, result, compare)))
     if args.plot:
@@ -273,14 +353,22 @@ def run(args) -> dict:
         "source": table.source,
         "friction": result.friction,
         "free": result.free,
+        "cushion_damping_ratio": ratio,
         "params": result.params.to_dict(),
         "frequency_hz": table.frequency_hz.tolist(),
         "measured": table.transmissibility.tolist(),
         "fitted": result.fitted.tolist(),
+        "in_sample": _stats(result.errors_pct),
+        "leave_one_out": loo,
+        "on_bound": result.on_bound,
+        "status": "WARN" if warnings else "OK",
+        "warnings": warnings,
         "mean_error_pct": result.mean_error_pct,
         "max_error_pct": result.max_error_pct,
         "compare": {k: v.tolist() for k, v in compare.items()},
     }
+    if result.fitted_fast is not None:
+        summary["harmonic_balance"] = result.fitted_fast.tolist()
     if args.json:
         outputs.append((Path(args.json), lambda p: p.write_text(json.dumps(summary, indent=2))))
     written = []
@@ -300,10 +388,19 @@ def main(argv=None) -> int:
     rc, summary = run_cli(PROG, lambda: run(args), (CliError, ValueError, OSError))
     if rc:
         return rc
+    for line in summary["warnings"]:
+        print(f"{PROG}: WARN {line}", file=sys.stderr)
+    loo = summary["leave_one_out"]
+    targets = [t for t in (args.output, args.json) if t]
     print(
         f"{PROG}: fitted {', '.join(summary['free'])} ({summary['friction']}): mean |error| "
-        f"{summary['mean_error_pct']:.2f} %, max {summary['max_error_pct']:.2f} % -> "
-        f"{args.output}"
+        f"{summary['mean_error_pct']:.2f} %, max {summary['max_error_pct']:.2f} %"
+        + (
+            f"; leave-one-out mean {loo['mean_pct']:.2f} %, max {loo['max_pct']:.2f} %"
+            if loo
+            else ""
+        )
+        + (f" -> {', '.join(targets)}" if targets else "")
     )
     return 0
 

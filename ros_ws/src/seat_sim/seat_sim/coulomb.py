@@ -1,16 +1,20 @@
-"""Nonlinear `coulomb` friction mode: slider Coulomb friction with stick, and end stops.
+"""The friction model (`coulomb` mode, the default): slider friction with stick, end stops.
 
-Friction at the sliding joint B (docs/model.md, Eq. M10): the friction force seen at the
-seat top is F_f = phi * share * N, N = max(0, W - k_s z1 - c_d z1') the suspension load
-(W = (m1 + m2) g), phi = mu tan(alpha)/(1 - mu tan(alpha)). It is regularised with the
-Dahl model (a presliding "bristle" of travel z_max): F = F_c zf / z_max with
+Friction at the sliding joint B (docs/model.md, Eq. M10): mu times the joint's normal
+force, which the scissor mechanics give as half the load the suspension carries, gravity
+and dynamic load: N = share |W - k_s z1 - c_d z1'| (W = (m1 + m2) g; share 1/2, Eq. 5).
+Seen at the seat top it is F_c = phi share |W - k_s z1 - c_d z1'| with the slider friction
+factor phi = mu tan(alpha)/(1 - mu tan(alpha)). It is regularised with the Dahl model (a
+presliding "bristle" of travel z_max): F = F_c zf / z_max with
 dzf/dt = z1' - |z1'| zf / z_max, updated exactly per substep, so reversals stick
 (stiffness F_c / z_max) and sliding gives +-F_c, amplitude dependent as in real seats.
-End stops: a buffer spring of stiffness k_b beyond +-stroke.
+End stops: a buffer spring of stiffness k_b beyond +-stroke (acting between top and base,
+it bypasses the linkage and does not load the slider).
 
 The loop is compiled with numba; it integrates with classical RK4 on fixed substeps
 chosen from the fastest mode, with the floor acceleration linear between samples
 (the same first-order hold as the linear modes, which it reproduces for mu = 0).
+Its frequency-domain counterpart is linearisation.py.
 """
 
 from __future__ import annotations
@@ -60,9 +64,7 @@ def _run(u, u_last, state, c, nsub, h):
             u0 = ua + (ub - ua) * s0
             um = ua + (ub - ua) * s1
             u1 = ua + (ub - ua) * s2
-            load = weight - ks * z1 - cd * v1
-            if load < 0.0:
-                load = 0.0
+            load = abs(weight - ks * z1 - cd * v1)
             fcoul = phis * load
             ff = fcoul * zf / zmax
             k1 = _deriv(z1, z2, v1, v2, u0, ff, c)
@@ -97,9 +99,7 @@ def _run(u, u_last, state, c, nsub, h):
             if vm != 0.0:
                 sgn = 1.0 if vm > 0.0 else -1.0
                 zf = sgn * zmax + (zf - sgn * zmax) * math.exp(-abs(vm) * dt / zmax)
-        load = weight - ks * z1 - cd * v1
-        if load < 0.0:
-            load = 0.0
+        load = abs(weight - ks * z1 - cd * v1)
         X[0, k] = z1
         X[1, k] = z2
         X[2, k] = v1

@@ -8,8 +8,10 @@ z2 = load - floor, input a0 = floor acceleration [m/s^2]:
 
 F_s is the suspension force at the seat top: k_s z1 + c_s z1' in the linear friction
 modes (`none`: c_s = C1 J^2; `equivalent`: c_s = C1 J^2 / (1 - mu tan(alpha))), and in
-`coulomb` mode k_s z1 + C1 J^2 z1' + slider friction (Dahl-regularised Coulomb with stick)
-+ end-stop buffers. The cushion-surface acceleration is a0 + z2''.
+`coulomb` mode (the default, coulomb.py) k_s z1 + C1 J^2 z1' + slider friction (mu times the
+normal force from the scissor mechanics, Dahl-regularised, with stick) + end-stop buffers.
+k_s = K1 r^2 with K1 of the levelled air spring at the seat's load and ride height
+(air_spring.py). The cushion-surface acceleration is a0 + z2''.
 
 Outputs per sample (`SimulationResult`): floor and cushion acceleration, suspension and
 cushion deflection [m], velocity [m/s] and force [N] (compression positive).
@@ -24,7 +26,7 @@ import numba
 import numpy as np
 import scipy.linalg
 
-from . import scissor
+from . import air_spring, scissor
 from .params import SeatParams
 
 LINEAR_MODES = ("none", "equivalent")
@@ -33,10 +35,12 @@ LINEAR_MODES = ("none", "equivalent")
 def suspension_coefficients(p: SeatParams, friction: str | None = None) -> tuple[float, float]:
     """(k_s, c_s) of the suspension seen at the seat top for a friction mode.
 
-    For `coulomb`, c_s is the damper alone (friction is a separate nonlinear force).
+    k_s = K1 r^2 with K1 the air spring's stiffness at the seat's load and ride height
+    (air_spring.stiffness). For `coulomb`, c_s is the damper alone (friction is a separate
+    nonlinear force).
     """
     mode = friction or p.friction
-    ks = scissor.equivalent_stiffness(p.K1, p.l1, p.l2)
+    ks = scissor.equivalent_stiffness(air_spring.stiffness(p), p.l1, p.l2)
     cd = scissor.damper_equivalent_damping(p.C1, p.l1, p.l2, p.alpha, p.theta)
     if mode == "equivalent":
         cd = scissor.equivalent_damping(p.C1, p.l1, p.l2, p.alpha, p.theta, p.mu)
@@ -44,8 +48,28 @@ def suspension_coefficients(p: SeatParams, friction: str | None = None) -> tuple
 
 
 def coulomb_friction_factor(p: SeatParams) -> float:
-    """phi * load share: slider friction force per newton of suspension load."""
+    """phi * load share: slider friction force per newton of suspension load (Eq. M10)."""
     return float(scissor.slider_friction_factor(p.mu, p.alpha)) * p.slider_load_share
+
+
+def supported_weight(p: SeatParams) -> float:
+    """W = (m1 + m2) g [N]: the static load the suspension carries."""
+    return (p.frame_mass + p.load_mass) * p.gravity
+
+
+def friction_force(p: SeatParams) -> float:
+    """F_c [N]: the slider friction seen at the seat top under the static load (Eq. M10)."""
+    return coulomb_friction_factor(p) * supported_weight(p)
+
+
+def two_mass_response(p: SeatParams, s, zs):
+    """(H_frame, H_cushion): frame and cushion acceleration per floor acceleration of the
+    two-mass seat whose suspension has the complex impedance `zs` (force per relative
+    displacement) at the Laplace variable `s` (Eq. M9)."""
+    m1, m2 = p.frame_mass, p.load_mass
+    zc = p.K2 + p.C2 * s
+    det = (m1 * s**2 + zs + zc) * (m2 * s**2 + zc) - zc**2
+    return zs * (m2 * s**2 + zc) / det, zs * zc / det
 
 
 def state_space(p: SeatParams, friction: str | None = None):
@@ -70,22 +94,15 @@ def frequency_response(
     """Exact complex transmissibility H(f) = output acceleration / floor acceleration.
 
     output: "cushion" (seat surface, the paper's TR) or "frame" (top of the suspension).
-    Only for the linear friction modes.
+    Only for the linear friction modes; the `coulomb` mode's frequency-domain path is
+    seat_sim.linearisation (describing function, Gaussian linearisation).
     """
     mode = friction or p.friction
     if mode not in LINEAR_MODES:
         raise ValueError(f"frequency_response needs a linear friction mode, not '{mode}'")
     ks, cs = suspension_coefficients(p, mode)
-    w = 2.0 * np.pi * np.asarray(frequency_hz, dtype=float)
-    s = 1j * w
-    m1, m2, K2, C2 = p.frame_mass, p.load_mass, p.K2, p.C2
-    # Absolute coordinates, Laplace domain: floor y0 drives k_s,c_s (frame) and
-    # K2,C2 couple frame and load (Eq. M9).
-    zs = ks + cs * s
-    zc = K2 + C2 * s
-    det = (m1 * s**2 + zs + zc) * (m2 * s**2 + zc) - zc**2
-    h_frame = zs * (m2 * s**2 + zc) / det
-    h_cushion = zs * zc / det
+    s = 2j * np.pi * np.asarray(frequency_hz, dtype=float)
+    h_frame, h_cushion = two_mass_response(p, s, ks + cs * s)
     if output == "cushion":
         return h_cushion
     if output == "frame":

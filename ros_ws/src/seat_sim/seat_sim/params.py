@@ -15,6 +15,7 @@ from pathlib import Path
 import yaml
 
 FRICTION_MODES = ("none", "equivalent", "coulomb")
+AIR_SPRING_MODELS = ("levelled", "constant")
 STANDARD_GRAVITY = 9.80665  # m/s^2
 
 
@@ -61,8 +62,9 @@ PARAM_SPECS: dict[str, ParamSpec] = {
         ParamSpec(
             "friction",
             "-",
-            "friction model: none (paper's original model), equivalent "
-            "(paper's linear friction damping), coulomb (nonlinear slider friction)",
+            "friction model: coulomb (slider friction mu N, N from the scissor mechanics "
+            "with gravity and the dynamic load; stick and slip), none (paper's original "
+            "model), equivalent (paper's Eq. 11 linear friction damping)",
             choices=FRICTION_MODES,
         ),
         ParamSpec(
@@ -89,6 +91,49 @@ PARAM_SPECS: dict[str, ParamSpec] = {
         ),
         ParamSpec("buffer_stiffness", "N/m", "coulomb mode: end-stop buffer stiffness", 0.0, 1.0e7),
         ParamSpec("gravity", "m/s^2", "gravitational acceleration (loads the slider)", 0.0, 20.0),
+        ParamSpec(
+            "air_spring",
+            "-",
+            "air spring model: levelled (self-levelling, polytropic gas: K1 follows the load "
+            "and the ride height), constant (K1 at every load and height, the paper's model)",
+            choices=AIR_SPRING_MODELS,
+        ),
+        ParamSpec(
+            "air_spring_area",
+            "m^2",
+            "levelled air spring: effective area at the reference height",
+            1.0e-4,
+            0.1,
+        ),
+        ParamSpec(
+            "air_spring_area_gradient",
+            "m^2/m",
+            "levelled air spring: change of effective area per metre of spring extension "
+            "(negative: the area shrinks as the spring extends, as in a convoluted bellows)",
+            -1.0,
+            1.0,
+        ),
+        ParamSpec(
+            "polytropic_index",
+            "1",
+            "levelled air spring: polytropic index of the gas (1 isothermal, 1.4 adiabatic)",
+            1.0,
+            1.67,
+        ),
+        ParamSpec(
+            "reference_load_mass",
+            "kg",
+            "load_mass at which K1 is the air spring's stiffness (levelled air spring)",
+            1.0,
+            300.0,
+        ),
+        ParamSpec(
+            "reference_height",
+            "m",
+            "suspension_height at which K1 is the air spring's stiffness (levelled air spring)",
+            0.005,
+            2.0,
+        ),
     )
 }
 
@@ -98,23 +143,29 @@ class SeatParams:
     """All seat model parameters in SI. Defaults are the calibrated default seat
     (config/default_seat.yaml, produced by `calibrate` on the paper's Table 1)."""
 
-    K1: float = 31401.0
-    C1: float = 3623.6
-    K2: float = 50000.0
-    C2: float = 145.96
-    frame_mass: float = 17.41
+    K1: float = 21660.0
+    C1: float = 3598.0
+    K2: float = 56470.0
+    C2: float = 336.1
+    frame_mass: float = 27.0
     load_mass: float = 50.0
     l1: float = 0.2
     l2: float = 0.2
     suspension_height: float = 0.215
     theta: float = 1.75
     mu: float = 0.1
-    friction: str = "equivalent"
+    friction: str = "coulomb"
     slider_load_share: float = 0.5
-    presliding_displacement: float = 2.0e-4
+    presliding_displacement: float = 1.0e-3
     stroke: float = 0.05
     buffer_stiffness: float = 2.0e5
     gravity: float = STANDARD_GRAVITY
+    air_spring: str = "levelled"
+    air_spring_area: float = 6.4e-3
+    air_spring_area_gradient: float = -0.016
+    polytropic_index: float = 1.4
+    reference_load_mass: float = 50.0
+    reference_height: float = 0.215
 
     def __post_init__(self):
         for f in fields(self):
@@ -127,6 +178,10 @@ class SeatParams:
         alpha = math.asin(self.suspension_height / (self.l1 + self.l2))
         if self.mu * math.tan(alpha) >= 0.95:
             raise ValueError("mu*tan(alpha) >= 0.95: the scissor would self-lock")
+        if self.air_spring == "levelled":
+            from .air_spring import state
+
+            state(self)  # refuses a spring without a positive area, volume or stiffness
 
     def replace(self, **changes) -> SeatParams:
         return dataclasses.replace(self, **changes)

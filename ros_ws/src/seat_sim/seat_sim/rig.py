@@ -7,7 +7,9 @@
   (NOTES.md: whole-record ratios stay within ~1 % on sweeps where Welch segments leak).
 - `peak_of_curve`: resonance frequency and peak TR with a quadratic fit over several bins
   (heavily damped seats have flat peaks: NOTES.md).
-For the linear friction modes `exact_peak` gives the same numbers from H(f) directly.
+For the linear friction modes `exact_peak` gives the same numbers from H(f) directly; for
+the friction model (the default) linearisation.sine_response / sine_peak is the fast
+counterpart (harmonic balance), checked against these read-outs.
 """
 
 from __future__ import annotations
