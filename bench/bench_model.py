@@ -1,10 +1,14 @@
-"""Model speed: simulated seconds per wall second at 1 kHz for each friction mode.
+"""Model speed: the time-domain models at 1 kHz and one frequency-domain evaluation.
 
 The linear modes are also timed against scipy.signal.lfilter running the same
 discretised (first-order-hold) system in the same run, producing the same output
 histories (cushion and frame acceleration, suspension and cushion deflection, velocity,
-force); the ratio lfilter_time / our_time is printed (target >= 0.5). Coulomb mode is
-reported as a multiple of real time (target >= 1000x). Best of --repeat runs each.
+force); the ratio lfilter_time / our_time is printed (target >= 0.5). The friction model
+(coulomb, the default) is reported as a multiple of real time (target >= 1000x). The
+frequency-domain path of the friction model (seat_sim.linearisation) is timed per
+evaluation against the optimizer's budget of 5 ms: SEAT under ISO 7096 EM3 (Gaussian
+linearisation, 600-point spectrum), a 5 mm Table 1 curve (harmonic balance, 10 points) and
+the rig-sweep peak (sine_peak). Best of --repeat runs each.
 
     .venv/bin/python bench/bench_model.py [--seconds 600] [--repeat 3]
 """
@@ -17,8 +21,9 @@ import time
 import numpy as np
 import scipy.signal
 
-from seat_sim import model
-from seat_sim.excitations import BandLimitedRandom
+from seat_analysis.weighting import weighting_response
+from seat_sim import linearisation, model
+from seat_sim.excitations import BandLimitedRandom, iso7096_target_psd
 from seat_sim.params import SeatParams
 
 
@@ -94,7 +99,30 @@ def main() -> int:
     model.simulate(seat, floor[:100], fs, "coulomb")
     ours = best_time(lambda: model.simulate(seat, floor, fs, "coulomb"), args.repeat)
     print(f"{'coulomb':>10}: {args.seconds / ours:10.0f} x real time (target >= 1000)")
+    frequency_domain(seat, args.repeat)
     return 0
+
+
+def frequency_domain(seat: SeatParams, repeat: int, budget_s: float = 5e-3) -> None:
+    """One evaluation of each frequency-domain path, best of `repeat` x 20 calls."""
+    f = np.geomspace(0.2, 80.0, 600)
+    psd = iso7096_target_psd("EM3", f)
+    wk = np.abs(weighting_response("Wk", f))
+    table1 = np.arange(1.0, 11.0)
+    cases = {
+        "SEAT under EM3 (Gaussian)": lambda: linearisation.random_response(seat, f, psd).seat_value(
+            wk
+        ),
+        "Table 1 curve (harmonic balance)": lambda: linearisation.sine_response(
+            seat, table1, 0.005
+        ),
+        "rig-sweep peak (sine_peak)": lambda: linearisation.sine_peak(seat, rms_mps2=2.0),
+    }
+    print("frequency-domain path of the friction model, one evaluation:")
+    for name, fn in cases.items():
+        fn()
+        t = best_time(lambda fn=fn: [fn() for _ in range(20)], repeat) / 20
+        print(f"{name:>34}: {t * 1e3:7.2f} ms, {t / budget_s:.2f} of the 5 ms budget")
 
 
 if __name__ == "__main__":
