@@ -5,7 +5,8 @@ import subprocess
 
 import pytest
 
-from seat_sim import rig
+from seat_bringup.demo import OPTIMIZER_FRICTION
+from seat_sim import model, rig
 from seat_sim.params import SeatParams
 
 
@@ -29,11 +30,16 @@ def test_demo_writes_the_bag_summary_figures_and_report(demo_run):
     assert done.returncode == 0, done.stderr[-2000:]
     summary = json.loads((out / "summary.json").read_text())
     before, after = summary["before"], summary["after"]
-    # the live analyzer read the default seat (the friction model) through the sweep from
-    # rest (stop, restart, analyzer reset, start), as the simulated rig reads the same sweep
-    _, f_rig, tr_rig = rig.sweep_transmissibility(SeatParams(), fs=200.0, duration_s=40.0)
-    assert before["peak_transmissibility"] == pytest.approx(tr_rig, rel=0.02)
-    assert abs(before["resonance_frequency_hz"] - f_rig) < 0.1
+    # the live analyzer read the default seat, in the optimizer's friction mode, through the
+    # sweep from rest (stop, restart, analyzer reset, start): its exact peak, or where the
+    # mode is the friction model as the simulated rig reads the same sweep
+    seat = SeatParams(friction=OPTIMIZER_FRICTION)
+    if seat.friction in model.LINEAR_MODES:
+        f_ref, tr_ref = model.resonance(seat)
+    else:
+        _, f_ref, tr_ref = rig.sweep_transmissibility(seat, fs=200.0, duration_s=40.0)
+    assert before["peak_transmissibility"] == pytest.approx(tr_ref, rel=0.02)
+    assert abs(before["resonance_frequency_hz"] - f_ref) < 0.08
     # and the optimized seat as the optimizer's true-model verification says
     sim = summary["selected"]["simulated"]
     assert after["peak_transmissibility"] == pytest.approx(sim["tr"], rel=0.03)

@@ -35,9 +35,12 @@ from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
+from seat_optimizer.pipeline import OPTIMIZER_SETTINGS
+
 from . import report
 
 PROG = "demo"
+OPTIMIZER_FRICTION = OPTIMIZER_SETTINGS["friction"].default
 # the optimizer's improved pipeline (seat_optimizer.pipeline.IMPROVED_OVERRIDES): GP
 # surrogate with infill rounds, as ROS parameters
 IMPROVED_PIPELINE = {
@@ -408,6 +411,10 @@ def run(args, out: Path) -> int:
     sim_params = [
         "-p",
         f"rate:={args.rate}",
+        # the seat the optimizer verifies its answers on: the default seat in the
+        # optimizer's friction mode, so before, after and the verification agree
+        "-p",
+        f"friction:={OPTIMIZER_FRICTION}",
         "-p",
         "excitation:=rms_sweep",
         "-p",
@@ -434,8 +441,6 @@ def run(args, out: Path) -> int:
             if args.paper_pipeline
             else [arg for k, v in IMPROVED_PIPELINE.items() for arg in ("-p", f"{k}:={v}")]
         )
-        # the optimizer verifies every answer on the simulator's own model (the friction model)
-        opt_params += ["-p", f"friction:={report.SeatParams().friction}"]
         procs.start("optimizer", ["optimizer", "--ros-args", *opt_params])
         procs.start(
             "record_bag",
