@@ -27,6 +27,8 @@ from seat_sim.excitations import (
     step5_derivatives,
 )
 
+pytestmark = pytest.mark.unit
+
 TWO_PI = 2.0 * math.pi
 
 
@@ -301,46 +303,96 @@ def test_iso7096_plain_bilinear_warping_is_visible():
     assert plain / iso7096_target_psd("EM5", f)[0] < 0.97
 
 
-@pytest.mark.parametrize(
-    ("em_class", "seed"), [("EM1", 101), ("EM5", 105), ("EM6", 106), ("EM7", 107), ("EM9", 109)]
-)
-def test_iso7096_generated_psd_and_band_rms(em_class, seed):  # fmt: skip
-    fs, seconds = 200.0, 7200.0  # 2 h: about 2 % random error per one-third-octave band
-    exc = Iso7096Em(fs, em_class, seed=seed)
-    n = round(seconds * fs)
-    x = np.concatenate([exc.generate(m)[0] for m in (123_457, n - 123_457)])
-    f, p = signal.welch(x, fs=fs, nperseg=round(40 * fs))  # df = 0.025 Hz, ~360 averages
-    g = iso7096_target_psd(em_class, f)
+def _generator_psd(exc, f):
+    """Exact one-sided PSD of an Iso7096Em stream from its own noise level and filters: white
+    noise of variance sigma^2 at fs_i has the one-sided PSD 2 sigma^2 / fs_i; keeping every
+    m-th sample folds the images f + k fs (k < m) of the shaped PSD onto 0..fs/2."""
+    f = np.asarray(f, dtype=float)
+    total = np.zeros(f.shape)
+    for k in range(exc.oversample):
+        fk = f + k * exc.fs
+        h = signal.sosfreqz(exc._sos, worN=fk, fs=exc.internal_fs)[1]
+        if exc._aa_sos is not None:
+            h = h * signal.sosfreqz(exc._aa_sos, worN=fk, fs=exc.internal_fs)[1]
+        total += 2.0 * exc._sigma**2 / exc.internal_fs * np.abs(h) ** 2
+    return total
+
+
+@pytest.mark.parametrize("em_class", sorted(ISO7096_CLASSES))
+def test_iso7096_generator_is_exact(em_class):
+    # the stream's PSD, from the generator's sigma and filters (sosfreqz), is the target in the
+    # class band; its variance, sigma^2 times the chain's noise gain, is the target's power
+    fs = 200.0
+    exc = Iso7096Em(fs, em_class)
     lo, hi = exc.band_hz
-    peak = iso7096_target_psd(em_class, np.linspace(0.1, 40.0, 20000)).max()
-    checked = 0
-    for k in range(-1, 13):  # one-third-octave bands centred 0.79 .. 15.8 Hz
-        fc = 10.0 ** (k / 10.0)
-        sel = (f >= fc * 10**-0.05) & (f < fc * 10**0.05) & (f >= lo) & (f <= hi)
-        if not sel.any() or iso7096_target_psd(em_class, fc) < 0.05 * peak:
-            continue
-        ratio = p[sel].mean() / g[sel].mean()
-        assert ratio == pytest.approx(1.0, abs=0.10), (em_class, fc, ratio)
-        checked += 1
-    assert checked >= 3
-    band = (f >= lo) & (f <= hi)
-    rms = math.sqrt(np.sum(p[band]) * (f[1] - f[0]))
-    assert rms == pytest.approx(exc.spectrum_band_rms_mps2, rel=0.05)
+    f = np.linspace(lo, hi, 1500)
+    g = iso7096_target_psd(em_class, f)
+    sig = g >= 0.05 * g.max()
+    psd = _generator_psd(exc, f)
+    assert np.max(np.abs(psd[sig] / g[sig] - 1.0)) < 0.01
+    np.testing.assert_allclose(exc.realised_psd(f), psd, rtol=1e-12)
+    chain = np.vstack([exc._sos, exc._aa_sos])
+    variance = exc._sigma**2 * sos_noise_gain(chain)
+    grid = np.linspace(0.0, fs / 2, 100_001)
+    assert variance == pytest.approx(np.trapezoid(_generator_psd(exc, grid), grid), rel=1e-5)
+    # the anti-alias low-pass at 0.4 fs removes the target's tail above it (EM5: 1 %)
+    assert variance == pytest.approx(iso7096_spectrum_rms(em_class, (0.0, 0.4 * fs)) ** 2, rel=0.01)
     assert exc.spectrum_band_rms_mps2 == pytest.approx(iso7096_spectrum_rms(em_class))
+
+
+def test_iso7096_generated_psd_and_band_rms():
+    """60 s of EM6 against the exact PSD: the mean square, and the power in three sub-bands of
+    the class band that hold a third of its power each.
+
+    Tolerance: each periodogram bin of a Gaussian stream is G_k chi^2_2 / 2 (relative variance
+    1), independent of the others for a record much longer than the correlation time, so a
+    sum over bins k has the relative standard deviation eps = sqrt(sum G_k^2) / sum G_k
+    (1 / sqrt(n) for n bins of equal G: n averages); the checks allow 4 eps. By Parseval
+    the mean square is the sum over every bin."""
+    fs, settle_s, seconds = 200.0, 2.0, 60.0
+    exc = Iso7096Em(fs, "EM6", seed=106)
+    n0, n = round(settle_s * fs), round(seconds * fs)
+    x = np.concatenate([exc.generate(m)[0] for m in (n0 + 1234, n - 1234)])[n0:]
+    f = np.fft.rfftfreq(n, 1.0 / fs)[1:-1]  # df = 1 / 60 s
+    p = 2.0 * np.abs(np.fft.rfft(x)[1:-1]) ** 2 / (fs * n)  # one-sided periodogram
+    g = iso7096_target_psd("EM6", f)  # what the stream must realise (exact to 0.2 %)
+
+    def close(estimate, expected, gk, what):
+        eps = math.sqrt(np.sum(gk**2)) / np.sum(gk)
+        assert abs(estimate / expected - 1.0) < 4.0 * eps, (what, estimate / expected, eps)
+
+    close(np.mean(x**2), np.sum(g) / seconds, g, "mean square")
+    band = np.flatnonzero((f >= exc.band_hz[0]) & (f <= exc.band_hz[1]))
+    thirds = np.searchsorted(np.cumsum(g[band]) / np.sum(g[band]), [1 / 3, 2 / 3])
+    for sel in np.split(band, thirds):
+        close(np.sum(p[sel]), np.sum(g[sel]), g[sel], f"{f[sel[0]]:.2f}-{f[sel[-1]]:.2f} Hz")
 
 
 # ---------------------------------------------------------------- band-limited random
 
 
-def test_noise_gain_is_exact():
-    sos = signal.butter(4, [0.5, 20.0], btype="bandpass", fs=200.0, output="sos")
-    imp = np.zeros(400_000)
-    imp[0] = 1.0
-    h = signal.sosfilt(sos, imp)
-    assert sos_noise_gain(sos) == pytest.approx(np.sum(h**2), rel=1e-6)
-    sos_lp = signal.butter(3, 5.0, fs=100.0, output="sos")
-    h = signal.sosfilt(sos_lp, imp[:20_000])
-    assert sos_noise_gain(sos_lp) == pytest.approx(np.sum(h**2), rel=1e-6)
+def _em_cascade(em_class, fs=200.0):
+    exc = Iso7096Em(fs, em_class)
+    return np.vstack([exc._sos, exc._aa_sos])
+
+
+@pytest.mark.parametrize(
+    "sos",
+    [
+        signal.butter(4, [0.5, 20.0], btype="bandpass", fs=200.0, output="sos"),
+        signal.butter(3, 5.0, fs=100.0, output="sos"),
+        # poles close to z = 1: a narrow low band at a high rate, the EM cascades at 1 kHz
+        signal.butter(4, [0.5, 5.0], btype="bandpass", fs=2000.0, output="sos"),
+        _em_cascade("EM7"),
+        _em_cascade("EM1"),
+    ],
+    ids=["bandpass_200", "lowpass_100", "bandpass_2000", "em7_1000", "em1_1000"],
+)
+def test_noise_gain_is_exact(sos):
+    # independent of any impulse response: the mean of |H|^2 over the unit circle (the
+    # trapezoidal rule, exact to rounding for 2^18 points once h has decayed within them)
+    _, h = signal.sosfreqz(sos, worN=2**18, whole=True)
+    assert sos_noise_gain(sos) == pytest.approx(np.mean(np.abs(h) ** 2), rel=1e-9)
 
 
 def test_band_limited_random_rms_and_flat_psd():

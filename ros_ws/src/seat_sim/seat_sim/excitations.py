@@ -33,7 +33,7 @@ from abc import ABC, abstractmethod
 from fractions import Fraction
 
 import numpy as np
-from scipy import integrate, linalg, signal
+from scipy import integrate, signal
 from scipy.interpolate import CubicSpline
 
 from seat_common.validation import nonnegative_number as _nonnegative
@@ -594,34 +594,32 @@ class RmsSweep(Excitation):
 
 
 def sos_noise_gain(sos) -> float:
-    """Exact white-noise power gain sum_n h[n]^2 of a digital filter in SOS form.
+    """Exact white-noise power gain sum_n h[n]^2 of a stable digital filter in SOS form.
 
-    The sections are cascaded in state space and the discrete Lyapunov equation
-    A P A^T - P + B B^T = 0 gives the stationary state covariance, so the gain is
-    C P C^T + D^2 (no truncated impulse response, no ill-conditioned high-order polynomial).
+    The impulse response is run through ``sosfilt`` (the realisation the generators use) in
+    blocks of at least one time constant of the slowest pole, until a block adds less than
+    1e-17 of the sum: the rest of the tail is then below about 1.2 times that. (A cascaded
+    state-space Lyapunov solution loses every digit for poles near z = 1, e.g. EM7's
+    8th-order filters at 1 kHz, and tf2ss strips numerators below 1e-8.)
     For unit-variance white input this is the output variance.
     """
     sos = np.atleast_2d(np.asarray(sos, dtype=float))
     if sos.ndim != 2 or sos.shape[1] != 6 or sos.shape[0] == 0:
         raise ValueError("sos must have shape (n_sections, 6)")
-    a_m = b_m = c_m = d_m = None
-    for section in sos:
-        a_s, b_s, c_s, d_s = signal.tf2ss(section[:3], section[3:])
-        if a_m is None:
-            a_m, b_m, c_m, d_m = a_s, b_s, c_s, d_s
-            continue
-        # Series connection: the previous cascade output feeds this section.
-        n_prev, n_s = a_m.shape[0], a_s.shape[0]
-        a_m = np.block([[a_m, np.zeros((n_prev, n_s))], [b_s @ c_m, a_s]])
-        b_m = np.vstack([b_m, b_s @ d_m])
-        c_m = np.hstack([d_s @ c_m, c_s])
-        d_m = d_s @ d_m
-    if a_m.shape[0] == 0:
-        return float(d_m[0, 0] ** 2)
-    if np.max(np.abs(np.linalg.eigvals(a_m))) >= 1.0:
+    radius = max(float(np.max(np.abs(np.roots(section[3:])), initial=0.0)) for section in sos)
+    if not radius < 1.0:
         raise ValueError("filter is not stable: its noise gain is unbounded")
-    p = linalg.solve_discrete_lyapunov(a_m, b_m @ b_m.T)
-    return float((c_m @ p @ c_m.T + d_m @ d_m.T)[0, 0])
+    block = max(1024, math.ceil(1.0 / (1.0 - radius)))
+    impulse = np.zeros(block)
+    impulse[0] = 1.0
+    h, zi = signal.sosfilt(sos, impulse, zi=np.zeros((sos.shape[0], 2)))
+    total = part = float(np.dot(h, h))
+    zeros = np.zeros(block)
+    while part > 1e-17 * total:
+        h, zi = signal.sosfilt(sos, zeros, zi=zi)
+        part = float(np.dot(h, h))
+        total += part
+    return total
 
 
 class _ShapedNoise(Excitation):
