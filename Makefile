@@ -1,11 +1,12 @@
 # seatvib: the two commands of the README.
 #   make demo   set up .venv if needed, then run the main job
-#   make test   set up .venv if needed, then run the whole test suite
+#   make test   set up .venv if needed, then lint and run the whole test suite (every tier)
+#   make test-fast   the unit tier only (no DDS, no executables): under a minute
 VENV := .venv
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: all setup demo test lint bench clean
+.PHONY: all setup demo test test-fast lint bench clean
 all: demo
 
 setup:
@@ -16,7 +17,11 @@ demo: setup
 
 test: setup
 	@$(BIN)/ruff check ros_ws tests bench tools
+	@$(BIN)/ruff format --check ros_ws tests bench tools
 	@$(BIN)/python -m pytest tests
+
+test-fast: setup
+	@$(BIN)/python -m pytest tests -m unit -q
 
 bench: setup
 	@for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done

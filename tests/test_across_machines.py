@@ -40,6 +40,8 @@ import pytest
 from seat_sim import model
 from seat_sim.params import SeatParams
 
+pytestmark = pytest.mark.slow
+
 BIN = Path(__file__).resolve().parents[1] / ".venv" / "bin"
 SIMULATOR, ANALYZER, PYTHON = (str(BIN / name) for name in ("simulator", "analyzer", "python"))
 RATE, SPEED = 200.0, 5.0

@@ -8,6 +8,8 @@ from seat_analysis import analysis, weighting
 from seat_sim import excitations, model
 from seat_sim.params import SeatParams
 
+pytestmark = pytest.mark.unit
+
 G = 9.80665
 
 

@@ -18,6 +18,8 @@ from seat_common import bag as bag_io
 from seat_sim import model
 from seat_sim.params import SeatParams
 
+pytestmark = pytest.mark.ros
+
 BIN = Path(__file__).resolve().parents[1] / ".venv" / "bin"
 ANALYZE = str(BIN / "analyze_bag")
 SIMULATE = str(BIN / "simulate")

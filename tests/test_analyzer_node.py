@@ -34,6 +34,8 @@ from std_srvs.srv import Trigger
 from seat_sim import model
 from seat_sim.params import SeatParams
 
+pytestmark = pytest.mark.ros
+
 BIN = Path(__file__).resolve().parents[1] / ".venv" / "bin"
 ANALYZER, SIMULATOR = str(BIN / "analyzer"), str(BIN / "simulator")
 STATUS = "seat_analysis: analyzer"

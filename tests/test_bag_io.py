@@ -18,6 +18,8 @@ from rosbags.typesys import Stores, get_typestore
 from seat_common.bag import BagError, BagWriter
 from seat_common.bag import core as bag_io
 
+pytestmark = pytest.mark.ros
+
 G = 9.80665
 RATE = 500
 N = 2000

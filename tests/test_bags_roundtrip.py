@@ -36,6 +36,8 @@ from seat_bringup.recorder import QosSpec, RecordingBag, SplitPolicy
 from seat_common.bag import core as bag_io
 from seat_sim import simulation
 
+pytestmark = pytest.mark.ros
+
 REPO = Path(__file__).resolve().parents[1]
 BAGS = REPO / "bags"
 BIN = REPO / ".venv" / "bin"

@@ -9,6 +9,8 @@ import pytest
 
 from seat_bringup import suite
 
+pytestmark = pytest.mark.unit
+
 REPO = Path(__file__).resolve().parents[1]
 PKG = REPO / "ros_ws/src/seat_bringup"
 SUITES = sorted((PKG / "config").glob("*.yaml"))
@@ -58,6 +60,7 @@ def test_bad_suite_files_are_refused(tmp_path, text, needle):
         suite.load_suite(p)
 
 
+@pytest.mark.ros
 def test_bringup_dry_run_and_bad_file(tmp_path):
     done = subprocess.run(
         ["bringup", str(PKG / "config/two_seats.yaml"), "--dry-run"],

@@ -11,6 +11,8 @@ import pytest
 from seat_sim import calibration, excitations, model, rig
 from seat_sim.params import SeatParams, load_params_yaml, params_from_mapping
 
+pytestmark = pytest.mark.unit
+
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / "ros_ws/src/seat_sim/config"
 TABLES = json.loads((CONFIG / "paper_tables.json").read_text())  # copy of shared/paper
@@ -46,6 +48,7 @@ def test_default_seat_reproduces_table1_and_friction_none_fits_worse(table1):
             assert lo <= getattr(seat, name) <= hi
 
 
+@pytest.mark.ros
 def test_calibrate_cli_regenerates_the_default_seat(tmp_path):
     out = tmp_path / "seat.yaml"
     cmd = [
@@ -71,6 +74,7 @@ def test_calibrate_cli_regenerates_the_default_seat(tmp_path):
     assert (tmp_path / "r.png").stat().st_size > 10000
 
 
+@pytest.mark.ros
 @pytest.mark.parametrize(
     "argv,needle",
     [
@@ -123,6 +127,7 @@ def test_coulomb_table_uses_simulated_dwells(table1):
     assert np.all(np.isfinite(tr)) and not np.allclose(tr, lin, rtol=0.01)
 
 
+@pytest.mark.slow  # nine simulated rig sweeps
 def test_table2_conditions_beat_the_paper_and_rig_matches_exact():
     res = calibration.fit_table2(
         SeatParams(), TABLES["table2_seat_conditions"]["rows"], rig_duration_s=60.0

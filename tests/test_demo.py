@@ -5,6 +5,8 @@ import subprocess
 
 import pytest
 
+pytestmark = pytest.mark.slow
+
 
 def run_demo(tmp_path, *extra, timeout=300):
     return subprocess.run(

@@ -11,6 +11,8 @@ from std_srvs.srv import Trigger
 
 from seat_bringup import demo
 
+pytestmark = pytest.mark.ros
+
 
 class SlowFirstAnswer:
     """A /seat/simulator/reset server that answers its first request only after `delay_s`."""

@@ -16,6 +16,8 @@ from seat_analysis.ingest import (
     snap_rate,
 )
 
+pytestmark = pytest.mark.unit
+
 EPOCH = 1.7e9  # realistic absolute header stamps (float64 resolution ~0.24 us)
 G = 9.81
 

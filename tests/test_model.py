@@ -6,6 +6,8 @@ import pytest
 from seat_sim import model, scissor
 from seat_sim.params import SeatParams
 
+pytestmark = pytest.mark.unit
+
 
 @pytest.fixture(scope="module")
 def seat():

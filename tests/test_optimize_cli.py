@@ -13,6 +13,8 @@ import pytest
 
 from seat_optimizer import cli_optimize, plots
 
+pytestmark = pytest.mark.unit
+
 OPTIMIZE = str(Path(__file__).resolve().parents[1] / ".venv" / "bin" / "optimize")
 SMALL = {
     "samples": 12,
@@ -86,6 +88,7 @@ def cli_run(small_config, tmp_path_factory):
     return proc, out
 
 
+@pytest.mark.ros
 def test_cli_writes_json_and_plot(cli_run):
     proc, out = cli_run
     assert proc.returncode == 0, proc.stderr
@@ -103,6 +106,7 @@ def test_cli_writes_json_and_plot(cli_run):
     assert sorted(p.name for p in out.rglob("*")) == ["opt.json", "opt.png", "res"]
 
 
+@pytest.mark.ros
 def test_same_seed_same_numbers(cli_run, small_config, tmp_path):
     _, out = cli_run
     first = json.loads((out / "res" / "opt.json").read_text())
@@ -180,6 +184,7 @@ def test_overrides_plain_config_and_improved(tmp_path, capsys):
     assert res["config"]["infill_rounds"] == 2 and len(res["infill"]) == 2
 
 
+@pytest.mark.ros
 def test_plot_curves_match_the_result(cli_run):
     _, out = cli_run
     result = json.loads((out / "res" / "opt.json").read_text())
@@ -201,6 +206,7 @@ def _one_error_line(text: str) -> str:
     return lines[0]
 
 
+@pytest.mark.ros
 def test_bad_flag_exits_2_with_one_line(tmp_path):
     proc = subprocess.run(
         [OPTIMIZE, "--no-such-flag", "--json", str(tmp_path / "x.json")],

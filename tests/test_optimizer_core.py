@@ -17,6 +17,8 @@ from seat_optimizer import surrogate as sg
 from seat_sim import excitations, model
 from seat_sim.params import SeatParams
 
+pytestmark = pytest.mark.unit
+
 SMALL = {
     "samples": 12,
     "ga_population": 10,
@@ -30,6 +32,16 @@ SMALL = {
     "nsga_generations": 6,
     "verify_points": 8,
 }
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _torch_threads_as_the_pipeline():
+    """The surrogate called directly runs with the pipeline's torch_threads (default 1), not
+    torch's default of one thread per core (which a loaded machine makes 1.5x slower)."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(pl.OptimizerConfig().torch_threads)
+    yield
+    torch.set_num_threads(before)
 
 
 def _without_timing(res: dict) -> dict:
@@ -112,6 +124,7 @@ def test_coulomb_objectives_equal_seat_analysis_on_a_simulated_sweep():
     np.testing.assert_array_equal(obj.evaluate_one(x), [tr, f])
 
 
+@pytest.mark.slow  # starts a process pool
 def test_coulomb_process_pool_equals_serial():
     sweep = pb.SweepSettings(rate_hz=100.0, duration_s=20.0)
     obj = pb.SeatObjectives(friction="coulomb", sweep=sweep)

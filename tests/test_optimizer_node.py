@@ -32,6 +32,8 @@ from std_srvs.srv import Trigger
 from seat_optimizer import pipeline
 from seat_sim.params import SeatParams, save_params_yaml
 
+pytestmark = pytest.mark.ros
+
 BIN = Path(__file__).resolve().parents[1] / ".venv" / "bin"
 NS = "/seat"
 STATUS = "seat_optimizer: optimizer"

@@ -40,6 +40,8 @@ from seat_bringup.record_node import qos_spec_from_rclpy, rclpy_qos
 from seat_bringup.recorder import QosSpec, SplitPolicy, TopicSelection
 from seat_common.bag import core as bag_io
 
+pytestmark = pytest.mark.ros
+
 REPO = Path(__file__).resolve().parents[1]
 BIN = REPO / ".venv" / "bin"
 RECORD_BAG, PLAY_BAG = str(BIN / "record_bag"), str(BIN / "play_bag")
@@ -50,6 +52,7 @@ IMU = "sensor_msgs/msg/Imu"
 # =============================================================================================
 # cores (no ROS graph)
 # =============================================================================================
+@pytest.mark.unit
 def test_default_topics_are_the_interfaces_topics():
     assert recorder.default_topics() == [
         "/seat/floor/imu",
@@ -66,6 +69,7 @@ def test_default_topics_are_the_interfaces_topics():
     assert recorder.default_topics("")[0] == "/floor/imu"
 
 
+@pytest.mark.unit
 def test_topic_selection():
     sel = TopicSelection(["/a", "b/c"], regex="^/x", exclude="secret")
     assert [sel.matches(t) for t in ("/a", "/b/c", "/x/1", "/x/secret", "/y", "/x/_hid")] == [
@@ -94,6 +98,7 @@ def test_topic_selection():
             TopicSelection(**bad)
 
 
+@pytest.mark.unit
 def test_qos_rules():
     be = QosSpec(reliability="best_effort", depth=0, history="unknown")
     rel = QosSpec(depth=0, history="unknown")
@@ -128,6 +133,7 @@ def test_qos_rules():
         QosSpec(reliability="sometimes")
 
 
+@pytest.mark.unit
 def test_rclpy_qos_conversion():
     spec = qos_spec_from_rclpy(qos_profile_sensor_data)
     assert (spec.reliability, spec.durability, spec.history, spec.depth) == (
@@ -146,6 +152,7 @@ def test_rclpy_qos_conversion():
     assert recorder.duration_pair(1_500_000_000) == (1, 500_000_000)
 
 
+@pytest.mark.unit
 def test_split_policy():
     p = SplitPolicy.from_options(1000, 2.0)
     assert p.active and p.max_duration_ns == 2 * NS
@@ -159,6 +166,7 @@ def test_split_policy():
         SplitPolicy.from_options(0, float("nan"))
 
 
+@pytest.mark.unit
 def test_restamp_matches_rclpy_serialization():
     msg = Imu()
     msg.header.frame_id = "floor_imu_link"

@@ -7,6 +7,8 @@ import pytest
 
 from seat_common.cli import run_cli
 
+pytestmark = pytest.mark.unit
+
 
 def raising(exc):
     def work():

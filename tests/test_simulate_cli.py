@@ -16,6 +16,8 @@ from seat_common.topics import STANDARD_GRAVITY
 from seat_sim import model
 from seat_sim.params import SeatParams
 
+pytestmark = pytest.mark.ros
+
 SIMULATE = str(Path(__file__).resolve().parents[1] / ".venv" / "bin" / "simulate")
 JSON_KEYS = {
     "duration_s",

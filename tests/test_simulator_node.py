@@ -20,6 +20,8 @@ from seat_common.topics import STANDARD_GRAVITY
 from seat_sim import model
 from seat_sim.params import SeatParams
 
+pytestmark = pytest.mark.ros
+
 SIMULATOR = str(Path(__file__).resolve().parents[1] / ".venv" / "bin" / "simulator")
 RATE = 500.0
 PERIOD_NS = 2_000_000

@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from seat_analysis import spectral
 from seat_analysis.spectral import (
     Spectrum,
     TransmissibilityEstimator,
@@ -30,6 +29,8 @@ from seat_analysis.spectral import (
 from seat_sim import model
 from seat_sim.excitations import BandLimitedRandom, RmsSweep, SineDwell
 from seat_sim.params import SeatParams
+
+pytestmark = pytest.mark.unit
 
 FS = 200.0
 DEFAULT = SeatParams()  # 'equivalent' friction, linear
@@ -575,11 +576,3 @@ def test_transmissibility_at_interpolates_between_bins():
     assert pts.magnitude[1] == pytest.approx(0.5 * (abs(h[2]) + abs(h[3])))
     np.testing.assert_allclose(pts.phase_rad, -0.1 * pts.frequency_hz, atol=1e-12)
     np.testing.assert_allclose(pts.coherence, 1.0)
-
-
-def test_module_is_ros_free():
-    import sys
-
-    assert "rclpy" not in sys.modules or not hasattr(spectral, "rclpy")
-    src = open(spectral.__file__).read()
-    assert "import rclpy" not in src

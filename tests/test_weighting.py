@@ -8,6 +8,8 @@ import scipy.signal
 
 from seat_analysis import weighting as wt
 
+pytestmark = pytest.mark.unit
+
 KINDS = ("Wk", "Wd")
 RNG_SEED = 20250611
 

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.unit
+
 REPO = Path(__file__).resolve().parents[1]
 SRC = REPO / "ros_ws/src"
 PACKAGES = ("seat_common", "seat_sim", "seat_analysis", "seat_optimizer", "seat_bringup")
@@ -58,6 +60,7 @@ def colcon_dirs(tmp_path_factory):
     return tmp_path_factory.mktemp("colcon")
 
 
+@pytest.mark.ros
 def test_colcon_lists_every_package_as_ament_python(colcon_dirs):
     out = subprocess.run(
         ["colcon", "--log-base", str(colcon_dirs / "log"), "list", "--base-paths", str(SRC)],
@@ -70,6 +73,7 @@ def test_colcon_lists_every_package_as_ament_python(colcon_dirs):
     assert listed == {pkg: "ros.ament_python" for pkg in PACKAGES}
 
 
+@pytest.mark.slow
 def test_colcon_build_installs_packages_and_executables(colcon_dirs):
     install = colcon_dirs / "install"
     subprocess.run(

@@ -1,0 +1,111 @@
+"""The functional core imports without rclpy (the brief: functional core, thin ROS shell).
+
+The imports run in a fresh interpreter: in the test process the ROS tests load rclpy anyway.
+A new module goes into CORE_MODULES (must stay rclpy-free) or ROS_MODULES (the ROS shell).
+"""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.unit
+
+SRC = Path(__file__).resolve().parents[1] / "ros_ws" / "src"
+
+CORE_MODULES = (
+    "seat_sim.params",
+    "seat_sim.scissor",
+    "seat_sim.model",
+    "seat_sim.coulomb",
+    "seat_sim.excitations",
+    "seat_sim.simulation",
+    "seat_sim.calibration",
+    "seat_sim.rig",
+    "seat_sim.bag_io",
+    "seat_sim.validation",
+    "seat_sim.resources",
+    "seat_sim.staged_outputs",
+    "seat_sim.cli_simulate",
+    "seat_sim.cli_calibrate",
+    "seat_analysis.ingest",
+    "seat_analysis.spectral",
+    "seat_analysis.weighting",
+    "seat_analysis.analysis",
+    "seat_analysis.plots",
+    "seat_analysis.cli_analyze_bag",
+    "seat_optimizer.problem",
+    "seat_optimizer.surrogate",
+    "seat_optimizer.pipeline",
+    "seat_optimizer.plots",
+    "seat_optimizer.cli_optimize",
+    "seat_bringup.recorder",
+    "seat_bringup.player",
+    "seat_bringup.suite",
+    "seat_bringup.report",
+)
+ROS_MODULES = (  # nodes, their shared ROS helpers, the executables around them
+    "seat_sim.ros_common",
+    "seat_sim.simulator_node",
+    "seat_analysis.analyzer_node",
+    "seat_optimizer.optimizer_node",
+    "seat_bringup.record_node",
+    "seat_bringup.cli_record_bag",
+    "seat_bringup.cli_play_bag",
+    "seat_bringup.cli_bringup",
+    "seat_bringup.demo",
+)
+
+# Imports the modules in order; prints the first one after which rclpy is loaded.
+_FIRST_TO_LOAD_RCLPY = """
+import importlib, sys
+for name in sys.argv[1:]:
+    importlib.import_module(name)
+    if "rclpy" in sys.modules:
+        print(name)
+        break
+"""
+
+
+def rclpy_importers(modules) -> list[str]:
+    """The modules that load rclpy when imported (each found in a fresh interpreter)."""
+    found, rest = [], list(modules)
+    while rest:
+        done = subprocess.run(
+            [sys.executable, "-c", _FIRST_TO_LOAD_RCLPY, *rest],
+            capture_output=True,
+            text=True,
+            timeout=120,
+        )
+        assert done.returncode == 0, done.stderr
+        name = done.stdout.strip()
+        if not name:
+            break
+        found.append(name)
+        rest = rest[rest.index(name) + 1 :]
+    return found
+
+
+def test_core_modules_import_without_rclpy():
+    assert rclpy_importers(CORE_MODULES) == []
+
+
+def test_the_check_sees_a_module_that_loads_rclpy():
+    modules = (
+        "seat_sim.params",
+        "seat_sim.ros_common",
+        "seat_sim.model",
+        "seat_sim.simulator_node",
+    )
+    assert rclpy_importers(modules) == ["seat_sim.ros_common", "seat_sim.simulator_node"]
+
+
+def test_every_module_is_core_or_ros():
+    modules = {  # ros_ws/src/PKG/PKG/a/b.py -> PKG.a.b
+        ".".join(p.relative_to(SRC).with_suffix("").parts[1:])
+        for p in SRC.glob("seat_*/seat_*/**/*.py")
+        if p.name != "__init__.py"
+    }
+    assert set(CORE_MODULES).isdisjoint(ROS_MODULES)
+    assert modules == set(CORE_MODULES) | set(ROS_MODULES)
