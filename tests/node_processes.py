@@ -7,6 +7,7 @@ import threading
 import time
 
 from background_node import BackgroundNode
+from waiting import holds_within, wait_until
 
 
 def start_node(executable, *ros_args):
@@ -47,10 +48,8 @@ def call_service(node, srv_type, name, request, timeout=10.0, resend_after=3.0):
         deadline = time.monotonic() + timeout
         while True:
             future = client.call_async(request)
-            resend_at = min(deadline, time.monotonic() + resend_after)
-            while not future.done() and time.monotonic() < resend_at:
-                time.sleep(0.01)
-            if future.done():
+            wait = min(deadline, time.monotonic() + resend_after) - time.monotonic()
+            if holds_within(future.done, wait, poll_s=0.01):
                 return future.result()
             client.remove_pending_request(future)
             assert time.monotonic() < deadline, f"{name} did not answer in {timeout:g} s"
@@ -83,12 +82,12 @@ class GraphProbe(BackgroundNode):
 
     def wait_for(self, predicate, timeout=20.0) -> bool:
         """True as soon as predicate(snapshot) holds, False after `timeout` s."""
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if predicate(self.snapshot()):
-                return True
-            time.sleep(0.02)
-        return False
+        return bool(holds_within(lambda: predicate(self.snapshot()), timeout))
+
+    def wait_until(self, predicate, timeout, what):
+        """predicate(snapshot)'s first truthy value; AssertionError naming `what` if none
+        comes within `timeout` s."""
+        return wait_until(lambda: predicate(self.snapshot()), timeout, what)
 
     def call(self, srv_type, name, request, timeout=10.0):
         return call_service(self.node, srv_type, name, request, timeout)

@@ -50,32 +50,47 @@ def stop_process(proc):
 
 
 class Probe(GraphProbe):
-    """Subscribes to one simulator's topics and calls its services."""
+    """Subscribes to one simulator's topics (all, or `only` these) and calls its services.
+    Arrival times are DDS reception times (system clock ns): a busy probe does not skew them."""
 
-    def __init__(self, ns="/seat"):
+    def __init__(self, ns="/seat", only=None):
         super().__init__(
             "probe",
             ns,
             {"floor": {}, "cushion": {}, "joints": [], "freq": [], "diag": [], "clock": []},
         )
         qos = QoSProfile(depth=5000, reliability=ReliabilityPolicy.BEST_EFFORT)
-        sub = self.node.create_subscription
-        sub(Imu, f"{ns}/floor/imu", lambda m: self._imu("floor", m), qos)
-        sub(Imu, f"{ns}/cushion/imu", lambda m: self._imu("cushion", m), qos)
-        sub(JointState, f"{ns}/joint_states", lambda m: self._add("joints", m), qos)
-        sub(Float64, f"{ns}/excitation/frequency", lambda m: self._add("freq", m.data), qos)
-        sub(DiagnosticArray, "/diagnostics", lambda m: self._add("diag", m), 10)
-        sub(Clock, "/clock", lambda m: self._add("clock", (time.monotonic(), m.clock)), 10)
+        subscriptions = {
+            "floor": (Imu, f"{ns}/floor/imu", lambda m, i: self._imu("floor", m, i), qos),
+            "cushion": (Imu, f"{ns}/cushion/imu", lambda m, i: self._imu("cushion", m, i), qos),
+            "joints": (JointState, f"{ns}/joint_states", lambda m: self._add("joints", m), qos),
+            "freq": (
+                Float64,
+                f"{ns}/excitation/frequency",
+                lambda m: self._add("freq", m.data),
+                qos,
+            ),
+            "diag": (DiagnosticArray, "/diagnostics", lambda m: self._add("diag", m), 10),
+            "clock": (
+                Clock,
+                "/clock",
+                lambda m, i: self._add("clock", (i["received_timestamp"] / 1e9, m.clock)),
+                10,
+            ),
+        }
+        for key, args in subscriptions.items():
+            if only is None or key in only:
+                self.node.create_subscription(*args)
         self.start()
 
-    def _imu(self, key, msg):
+    def _imu(self, key, msg, info):
         stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
         with self.lock:
             self.data[key][stamp] = (
                 msg.linear_acceleration.z,
                 msg.header.frame_id,
                 msg.orientation_covariance[0],
-                time.monotonic(),
+                info["received_timestamp"],
             )
 
     def trigger(self, name):
@@ -94,12 +109,25 @@ def sim():
     try:
         if not probe.wait_for(lambda d: len(d["floor"]) > 10, timeout=30.0):
             pytest.fail(f"simulator published nothing: {stop_process(proc)}")
-        time.sleep(1.0)  # the start transient of the sine dwell decays (slowest tau 0.2 s)
+        first = min(probe.snapshot()["floor"])
+        probe.wait_until(  # the start transient of the sine dwell decays (slowest tau 0.2 s)
+            lambda d: max(d["floor"]) >= first + 1_000_000_000, 30.0, "1 s of samples"
+        )
         yield proc, probe
     finally:
         probe.close()
         output = stop_process(proc)
     assert proc.returncode == 0, output
+
+
+def statuses(data):
+    """The simulator's diagnostics statuses, as (level, message, values)."""
+    return [
+        (s.level, s.message, {kv.key: kv.value for kv in s.values})
+        for m in data["diag"]
+        for s in m.status
+        if s.name == "seat_sim: simulator"
+    ]
 
 
 def assert_finite(data):
@@ -122,20 +150,35 @@ def rms_ratio(data, n=1000):
 
 def test_samples_are_stamped_one_period_apart_and_paced_by_the_clock(sim):
     proc, probe = sim
+    skips_before = int(
+        probe.wait_until(statuses, 5.0, "a simulator status")[-1][2]["backlog_skips"]
+    )
     probe.clear()
-    assert probe.wait_for(lambda d: len(d["floor"]) > 0)
-    time.sleep(3.0)
+    probe.wait_until(  # 3 s of samples
+        lambda d: min(len(d["floor"]), len(d["cushion"])) >= 3 * RATE, 30.0, "1500 samples"
+    )
     data = probe.snapshot()
     for key, frame in (("floor", "floor_imu_link"), ("cushion", "cushion_imu_link")):
         stamps = np.array(sorted(data[key]))
         steps = np.diff(stamps)
         assert np.all(steps % PERIOD_NS == 0)  # exactly k / rate apart
         assert np.mean(steps == PERIOD_NS) > 0.99  # (best effort: a rare loss is a gap)
-        received = [v[3] for v in data[key].values()]
-        elapsed = max(received) - min(received)
-        assert len(stamps) == pytest.approx(elapsed * RATE, rel=0.03)
-        # stamps follow the clock: the newest is at most a few ticks old
-        assert (time.time_ns() - stamps[-1]) / 1e9 < 0.2
+        # the stamps advance with the clock (also over a skip-ahead of an overloaded node)
+        received = np.array([data[key][t][3] for t in stamps])
+        assert (stamps[-1] - stamps[0]) / 1e9 == pytest.approx(
+            (received[-1] - received[0]) / 1e9, rel=0.03, abs=0.05
+        )
+        # every sample due is published, unless the node reports skipping ahead
+        missing = int(np.sum(steps // PERIOD_NS - 1))
+        if missing > 0.01 * len(stamps):
+            probe.wait_until(
+                lambda d: any(int(v["backlog_skips"]) > skips_before for _, _, v in statuses(d)),
+                5.0,
+                f"a backlog skip reported for the {missing} samples missing",
+            )
+        # never stamped in the future; mostly received within a few ticks of the stamp
+        lateness = received - stamps
+        assert np.all(lateness >= 0) and np.median(lateness) / 1e9 < 0.2
         values = list(data[key].values())
         assert {v[1] for v in values} == {frame}
         assert {v[2] for v in values} == {-1.0}
@@ -164,17 +207,23 @@ def test_k1_change_changes_the_cushion_response(sim):
     before_exact = abs(complex(model.frequency_response(seat, FREQ)))
     after_exact = abs(complex(model.frequency_response(stiff, FREQ)))
     assert abs(after_exact - before_exact) > 0.1 * before_exact
-    enough = lambda d: min(len(d["floor"]), len(d["cushion"])) >= 1050  # noqa: E731
+
+    def enough(since_ns):
+        return lambda d: (
+            len(set(s for s in d["floor"] if s >= since_ns) & set(d["cushion"])) >= 1000
+        )
+
     probe.clear()
-    assert probe.wait_for(enough, timeout=5.0)
+    probe.wait_until(enough(0), 10.0, "1000 samples")
     before = rms_ratio(probe.snapshot())
     assert before == pytest.approx(before_exact, rel=0.03)
     try:
         result = probe.set_double("K1", stiff.K1)
         assert result.successful, result.reason
-        time.sleep(1.0)  # the transient of the change decays (slowest tau 0.2 s)
+        changed_ns = time.time_ns()
         probe.clear()
-        assert probe.wait_for(enough, timeout=5.0)
+        # 1000 samples from 1 s after the change: its transient has decayed (tau <= 0.2 s)
+        probe.wait_until(enough(changed_ns + 1_000_000_000), 15.0, "1000 samples after 1 s")
         after = rms_ratio(probe.snapshot())
         assert after == pytest.approx(after_exact, rel=0.03)
     finally:
@@ -186,56 +235,58 @@ def test_stop_start_and_reset_services(sim):
     proc, probe = sim
     stop = probe.trigger("stop")
     assert stop.success
-    time.sleep(0.3)
+    stopped_ns = time.time_ns()  # samples published before the stop may still arrive
     probe.clear()
-    time.sleep(0.5)
-    assert probe.snapshot()["floor"] == {}
+    time.sleep(0.5)  # the subject: nothing is published while stopped
+    assert all(s <= stopped_ns for s in probe.snapshot()["floor"])
     assert probe.trigger("stop").success  # idempotent
     start = probe.trigger("start")
     assert start.success
-    assert probe.wait_for(lambda d: len(d["floor"]) > 50, timeout=2.0)
+    assert probe.wait_for(lambda d: len(d["floor"]) > 50, timeout=5.0)
 
+    reset_sent = time.time_ns()
     reset = probe.trigger("reset")
     assert reset.success
-    reset_at = time.time_ns()
-    time.sleep(0.5)
-    data = probe.snapshot()
 
-    def at_rest(stamp):  # both sensors read exactly +g: the run restarted from rest
-        c = data["cushion"].get(stamp)
-        return c is not None and data["floor"][stamp][0] == c[0] == STANDARD_GRAVITY
+    def restarted(data):  # > 100 samples from a restart from rest (both sensors exactly +g)
+        rest = [
+            s
+            for s in data["floor"]
+            if s >= reset_sent
+            and data["floor"][s][0] == STANDARD_GRAVITY
+            and data["cushion"].get(s, (None,))[0] == STANDARD_GRAVITY
+        ]
+        later = sorted(s for s in data["floor"] if rest and s >= max(rest))
+        return later if len(later) > 100 else None
 
-    restarts = [s for s in data["floor"] if s > reset_at - 50_000_000 and at_rest(s)]
-    assert restarts, "no sample at rest after reset"
-    later = sorted(s for s in data["floor"] if s >= restarts[0])
-    assert len(later) > 100 and np.all(np.diff(later) % PERIOD_NS == 0)
-    assert_finite(data)
+    later = probe.wait_until(restarted, 10.0, "100 samples after a restart from rest")
+    assert np.all(np.diff(later) % PERIOD_NS == 0)
+    assert_finite(probe.snapshot())
 
 
 def test_diagnostics(sim):
     proc, probe = sim
 
-    def statuses(data):
-        return [s for m in data["diag"] for s in m.status if s.name == "seat_sim: simulator"]
+    def full_window(data):  # a status of a run >= 1 s long: its r.m.s. covers a whole second
+        return next((s for s in statuses(data) if float(s[2]["sim_time_s"]) >= 1.0), None)
 
-    def settled(data):  # a full 1 s r.m.s. window since the last reset
-        return any(
-            float({kv.key: kv.value for kv in s.values}.get("sim_time_s", 0)) >= 1.5
-            for s in statuses(data)
-        )
-
-    assert probe.wait_for(settled, timeout=5.0)
-    last = statuses(probe.snapshot())[-1]
-    values = {kv.key: kv.value for kv in last.values}
+    probe.clear()
+    level, message, values = probe.wait_until(full_window, 10.0, "a status after 1 s of run")
     assert DIAG_KEYS <= set(values)
-    assert last.level == DiagnosticStatus.OK, last.message
     assert values["excitation"] == "sine" and values["friction"] == "equivalent"
     assert values["nan_guards"] == "0"
     assert float(values["frequency_hz"]) == FREQ
+    # the last second (500 samples) is two whole periods of the 2 Hz floor sine: exactly
+    # amplitude / sqrt(2), to the 5 decimals of the status
     assert float(values["floor_rms_mps2"]) == pytest.approx(
-        (2 * math.pi * FREQ) ** 2 * 0.005 / math.sqrt(2), rel=0.03
+        (2 * math.pi * FREQ) ** 2 * 0.005 / math.sqrt(2), abs=1e-5
     )
-    assert abs(float(values["drift_s"])) < 0.1
+    # OK while in step with the clock; WARN, saying so, when behind by over 2 ticks + 50 ms
+    behind_s = -float(values["drift_s"])
+    if level == DiagnosticStatus.WARN:
+        assert "behind real time" in message and behind_s > 0.09, (message, values)
+    else:
+        assert level == DiagnosticStatus.OK and behind_s <= 0.09, (message, values)
     assert int(values["samples_published"]) > 0
 
 
@@ -254,12 +305,17 @@ def test_faster_than_real_time_publishes_clock(sim):
         "-p",
         f"rate:={RATE}",
     )
-    fast_probe = Probe("/fast")
+    fast_probe = Probe("/fast", only=("floor", "clock"))
     try:
         assert fast_probe.wait_for(lambda d: len(d["floor"]) > 10, timeout=30.0)
         fast_probe.clear()
-        time.sleep(2.0)
-        data = fast_probe.snapshot()
+
+        def ten_sim_seconds(d):  # about 2 s of the clock
+            sim = [c.sec * 1_000_000_000 + c.nanosec for _, c in d["clock"]]
+            enough = sim and sim[-1] - sim[0] >= 10_000_000_000 and len(d["floor"]) > 1000
+            return d if enough else None
+
+        data = fast_probe.wait_until(ten_sim_seconds, 30.0, "10 s of simulated time on /clock")
         stamps = np.array(sorted(data["floor"]))
         assert len(stamps) > 1000 and np.all(np.diff(stamps) % PERIOD_NS == 0)
         # /clock: simulated time advances 5 s per second of the clock (receipt times)

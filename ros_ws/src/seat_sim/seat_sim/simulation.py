@@ -31,7 +31,6 @@ after the end (acceleration 0, frequency NaN).
 
 from __future__ import annotations
 
-import collections
 import math
 from collections.abc import Mapping
 
@@ -344,33 +343,33 @@ def all_finite(result: SimulationResult) -> bool:
 
 
 class RollingRms:
-    """r.m.s. of floor and cushion acceleration over (about) the last `window` samples,
-    kept per batch so each update costs one pass over the batch."""
+    """r.m.s. of floor and cushion acceleration over exactly the last `window` samples (all of
+    them before `window` have come), whatever the batch sizes: a ring of squared samples."""
 
     def __init__(self, window: int) -> None:
         self.window = max(1, int(window))
         self.clear()
 
     def clear(self) -> None:
-        self._parts: collections.deque = collections.deque()
-        self._n = 0
-        self._ss = np.zeros(2)
+        self._squares = np.zeros((2, self.window))
+        self._n = 0  # samples held, <= window
+        self._next = 0  # ring index of the next sample
 
     def update(self, floor: np.ndarray, cushion: np.ndarray) -> None:
-        part = (len(floor), np.array([np.dot(floor, floor), np.dot(cushion, cushion)]))
-        self._parts.append(part)
-        self._n += part[0]
-        self._ss += part[1]
-        while self._n - self._parts[0][0] >= self.window:
-            n, ss = self._parts.popleft()
-            self._n -= n
-            self._ss -= ss
+        n = len(floor)
+        keep = min(n, self.window)
+        index = (self._next + n - keep + np.arange(keep)) % self.window
+        self._squares[0, index] = np.square(floor[n - keep :])
+        self._squares[1, index] = np.square(cushion[n - keep :])
+        self._next = (self._next + n) % self.window
+        self._n = min(self.window, self._n + n)
 
     def rms(self) -> tuple[float, float]:
         """(floor, cushion) r.m.s. [m/s^2]; NaN before the first sample."""
         if self._n == 0:
             return math.nan, math.nan
-        f, c = np.sqrt(np.maximum(self._ss, 0.0) / self._n)
+        held = self._squares if self._n == self.window else self._squares[:, : self._n]
+        f, c = np.sqrt(np.sum(held, axis=1) / self._n)
         return float(f), float(c)
 
 
