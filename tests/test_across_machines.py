@@ -36,6 +36,7 @@ import time
 from pathlib import Path
 
 import pytest
+from waiting import holds_within, wait_quiet
 
 from seat_sim import model
 from seat_sim.params import SeatParams
@@ -140,14 +141,9 @@ class Remote:
             return [(t, v) for t, n, v in self.values if n == name]
 
     def wait_for(self, predicate, timeout):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if predicate(self):
-                return True
-            if self.proc.poll() is not None:
-                return predicate(self)
-            time.sleep(0.02)
-        return False
+        """True once predicate(self) holds; False after `timeout` s or the process's end."""
+        done = holds_within(lambda: predicate(self) or self.proc.poll() is not None, timeout)
+        return bool(done) and predicate(self)
 
     def stop(self):
         """SIGINT (a clean rclpy shutdown), then SIGKILL; returns the process's log."""
@@ -322,10 +318,10 @@ def test_analysis_crosses_a_veth_link_between_two_namespaces(link):
 
     # link down: both nodes keep running, nothing arrives; link up: the results come back
     link.set_up(link.a, VETH_A, False)
-    time.sleep(0.5)  # anything already delivered
+    wait_quiet(lambda: len(listener.series("peak")), 0.5, 10.0, "results on their way to stop")
     n_before = len(listener.series("peak"))
     down0 = link.counters(link.a, VETH_A)
-    time.sleep(3.0)
+    time.sleep(3.0)  # the subject: nothing crosses a link that is down
     silent = listener.series("peak")[n_before:]
     down1 = link.counters(link.a, VETH_A)
     assert sim.proc.poll() is None and analyzer.proc.poll() is None, link.report()

@@ -24,12 +24,13 @@ from geometry_msgs.msg import AccelStamped
 from node_processes import GraphProbe, start_node, stop_node
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
-from rcl_interfaces.srv import SetParameters
+from rcl_interfaces.srv import GetParameters, SetParameters
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
+from waiting import wait_quiet
 
 from seat_sim import model
 from seat_sim.params import SeatParams
@@ -142,6 +143,22 @@ class Probe(GraphProbe):
     def trigger(self, node, name):
         return self.call(Trigger, f"{self.ns}/{node}/{name}", Trigger.Request())
 
+    def wait_results_of(self, values, timeout=10.0):
+        """The snapshot once the last peak, resonance and SEAT received are those of the
+        diagnostics `values` (same update; published before it, on other topics)."""
+        keys = {
+            "peak": "peak_transmissibility",
+            "resonance": "resonance_frequency_hz",
+            "seat_value": "seat_value",
+        }
+
+        def same(d):
+            return all(d[k] and f"{d[k][-1]:.6g}" == values[v] for k, v in keys.items())
+
+        return self.wait_until(
+            lambda d: d if same(d) else None, timeout, f"the results of the status {values}"
+        )
+
 
 def layout(msg):
     return [(d.label, d.size, d.stride) for d in msg.layout.dim]
@@ -188,8 +205,7 @@ def test_transmissibility_layout_and_resonance_match_the_model(rig):
     _, _, values = probe.wait_diag(
         lambda lv, m, v: num(v, "duration_s") >= 60.0 and int(v["segments"]) >= 5, timeout=40.0
     )
-    time.sleep(0.3)  # the segment's update is published before the next diagnostics
-    data = probe.snapshot()
+    data = probe.wait_results_of(values)
     msg = data["tr"][-1]
     k = msg.layout.dim[1].size
     assert layout(msg) == [("quantity", 4, 4 * k), ("bin", k, k)]
@@ -295,11 +311,11 @@ def test_stale_when_the_simulator_stops(rig):
     nothing is STALE. Time moving on without input (this probe's /clock) gives STALE."""
     probe, analyzer, _ = rig
     assert probe.trigger("simulator", "stop").success
-    time.sleep(0.5)
+    wait_quiet(lambda: len(probe.snapshot()["clock"]), 0.3, 10.0, "/clock to stop")
     clocks = probe.snapshot()["clock"]
     last = clocks[-1].sec + clocks[-1].nanosec * 1e-9
     probe.clear()
-    time.sleep(1.0)
+    time.sleep(1.0)  # the subject: no /clock for a second
     assert not probe.snapshot()["clock"]  # the simulated clock stopped
     pub = probe.node.create_publisher(Clock, "/clock", 10)
     try:
@@ -313,7 +329,7 @@ def test_stale_when_the_simulator_stops(rig):
             stale = next(
                 (d for d in probe.snapshot()["diag"] if d[0] == DiagnosticStatus.STALE), None
             )
-            time.sleep(0.02)
+            time.sleep(0.02)  # this clock's pace: 0.05 s of time per 0.02 s
     finally:
         probe.node.destroy_publisher(pub)
     assert stale is not None, probe.last_diag()
@@ -323,14 +339,16 @@ def test_stale_when_the_simulator_stops(rig):
     assert analyzer.poll() is None
 
 
-def _wait_for_subscribers(pubs, analyzer, timeout=30.0):
-    """Every publisher matched (else fail with the analyzer's output), then 0.5 s for the
-    subscriber's side of discovery."""
-    deadline = time.monotonic() + timeout
-    while any(p.get_subscription_count() == 0 for p in pubs):
-        assert time.monotonic() < deadline, stop_process(analyzer)
-        time.sleep(0.05)
-    time.sleep(0.5)
+def _wait_for_subscribers(probe, pubs, analyzer, timeout=30.0):
+    """Every publisher matched to the analyzer's subscriptions, both ways (else fail with
+    the analyzer's output). The publishers' side: their subscription counts. The analyzer's:
+    a service round trip with a client created after the publishers; discovery announces
+    a participant's endpoints in order, so the analyzer has matched the publishers (a best
+    effort reader drops samples of a writer it has not matched yet)."""
+    if not probe.wait_for(lambda d: all(p.get_subscription_count() for p in pubs), timeout):
+        raise AssertionError(f"the analyzer did not subscribe: {stop_process(analyzer)}")
+    request = GetParameters.Request(names=["axis"])
+    assert probe.call(GetParameters, f"{probe.ns}/analyzer/get_parameters", request).values
 
 
 def test_accel_stamped_on_custom_topics_x_axis():
@@ -363,7 +381,7 @@ def test_accel_stamped_on_custom_topics_x_axis():
             message_type="accel_stamped", axis="x", floor_topic="/rig/platform/accel"
         )
         assert all(r.successful for r in results), [r.reason for r in results]
-        _wait_for_subscribers(pubs, analyzer)
+        _wait_for_subscribers(probe, pubs, analyzer)
         # seat = 1.5 x floor (exact for any window and averaging) on x; z carries
         # unrelated noise (REP 145 +g), which an analysis of the wrong axis would show
         rng = np.random.default_rng(3)
@@ -385,7 +403,7 @@ def test_accel_stamped_on_custom_topics_x_axis():
                     m.accel.linear.z = float(noise[j, i])
                     pub.publish(m)
             k = due
-            time.sleep(0.02)
+            time.sleep(0.02)  # real time: the samples due are sent in batches every 20 ms
         _, _, values = probe.wait_diag(lambda lv, m, v: int(v["received_floor"]) == n, timeout=5.0)
         assert int(values["received_seat"]) == n and values["rejected_samples"] == "0"
         assert values["message_type"] == "accel_stamped" and values["axis"] == "x"
@@ -430,7 +448,7 @@ def _publish_in_real_time(pubs, msgs, floor, seat, first, stamp0_ns, fs, clock_p
             clock.clock.sec, clock.clock.nanosec = sec, nanosec
             clock_pub.publish(clock)
         k = due
-        time.sleep(0.02)
+        time.sleep(0.02)  # real time: the samples due are sent in batches every 20 ms
 
 
 @pytest.mark.parametrize("sim_time", [False, True], ids=["wall_clock", "sim_time"])
@@ -473,7 +491,7 @@ def test_idle_input_publishes_the_offline_result_and_resumed_input_continues(sim
     ]
     clock_pub = probe.node.create_publisher(Clock, "/clock", 10) if sim_time else None
     try:
-        _wait_for_subscribers(pubs, analyzer)
+        _wait_for_subscribers(probe, pubs, analyzer)
         # a seat that resonates near 2 Hz (a peak filter plus a low-pass), over +g: SEAT
         # depends on every sample, the last ones too (3.5e-4 for the 2 held back)
         rng = np.random.default_rng(11)
@@ -504,7 +522,7 @@ def test_idle_input_publishes_the_offline_result_and_resumed_input_continues(sim
             assert int(values["received_floor"]) == last, values
             assert int(values["received_seat"]) == last, values
             assert values["aligned_segments"] == "1" and values["gaps"] == "0", values
-            live = probe.snapshot()
+            live = probe.wait_results_of(values)
             assert live["seat_value"][-1] == pytest.approx(offline.seat_value, rel=1e-9)
             assert live["peak"][-1] == pytest.approx(offline.peak_transmissibility, rel=1e-9)
             assert live["resonance"][-1] == pytest.approx(offline.resonance_frequency_hz, rel=1e-9)

@@ -29,7 +29,7 @@ class SlowFirstAnswer:
     def _on_reset(self, request, response):
         self.requests += 1
         if self.requests == 1:
-            time.sleep(self.delay_s)
+            time.sleep(self.delay_s)  # the subject: an answer that comes late
         response.success, response.message = True, f"request {self.requests}"
         self.answered.release()
         return response
@@ -37,8 +37,7 @@ class SlowFirstAnswer:
     def close(self, executor, answers):
         for _ in range(answers):  # the slow first answer is still being made
             assert self.answered.acquire(timeout=20)
-        time.sleep(0.1)
-        executor.shutdown(timeout_sec=15)
+        assert executor.shutdown(timeout_sec=15)  # waits for the callbacks still running
         self.node.destroy_node()
 
 

@@ -28,6 +28,7 @@ from rcl_interfaces.srv import (
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
+from waiting import holds_within, wait_until
 
 from seat_optimizer import pipeline
 from seat_sim.params import SeatParams, save_params_yaml
@@ -134,24 +135,18 @@ class Probe(BackgroundNode):
                     )
 
     def wait_for(self, predicate, timeout):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
+        def check():
             with self.lock:
-                if predicate():
-                    return True
-            time.sleep(0.01)
-        return False
+                return predicate()
+
+        return bool(holds_within(check, timeout, poll_s=0.01))
 
     def call_async(self, client, request):
         return client.call_async(request)
 
     @staticmethod
     def result(future, timeout):
-        deadline = time.monotonic() + timeout
-        while not future.done():
-            if time.monotonic() > deadline:
-                raise AssertionError(f"no answer within {timeout} s")
-            time.sleep(0.002)
+        wait_until(future.done, timeout, "an answer", poll_s=0.002)
         return future.result()
 
     def trigger(self, name, timeout=30.0):

@@ -24,3 +24,17 @@ def wait_until(predicate, timeout: float, what, poll_s: float = POLL_S):
         text = what() if callable(what) else what
         raise AssertionError(f"timed out after {timeout:g} s waiting for {text}")
     return value
+
+
+def wait_quiet(count, quiet_s: float, timeout: float, what):
+    """Until count() has not changed for `quiet_s` s (what was in flight has arrived);
+    AssertionError naming `what` if it keeps changing for `timeout` s."""
+    seen = [count(), time.monotonic()]
+
+    def quiet():
+        now, n = time.monotonic(), count()
+        if n != seen[0]:
+            seen[:] = [n, now]
+        return now - seen[1] >= quiet_s
+
+    wait_until(quiet, timeout, what)

@@ -16,7 +16,8 @@ aware) as record time. QoS: the publishers' offered profiles
 compatible one (recorder.subscription_qos: best effort if any publisher is best effort,
 transient local only if all are, keep last ``qos_depth``). A publisher that turns up later
 with a QoS the subscription cannot receive from (best effort vs a reliable request, volatile
-vs transient local) makes the node re-subscribe compatibly.
+vs transient local) makes the node re-subscribe compatibly; what the old subscription has
+received is recorded first.
 
 Also the rclpy <-> QosSpec conversions the player uses.
 """
@@ -179,6 +180,7 @@ class RecorderNode(Node):
                     f"'{topic}': a publisher offers QoS the subscription cannot receive; "
                     f"re-subscribing {request.reliability}, {request.durability}"
                 )
+                self._take_pending(topic, rec.subscription)
                 self.destroy_subscription(rec.subscription)
                 self._subscribe(topic, rec.msgtype, rec.msg_class, request)
 
@@ -190,6 +192,17 @@ class RecorderNode(Node):
         self.get_logger().info(
             f"recording '{topic}' [{msgtype}] ({request.reliability}, {request.durability})"
         )
+
+    def _take_pending(self, topic: str, subscription) -> None:
+        """Record what `subscription` has received but the executor not yet taken: destroying
+        it would drop those messages. Taken as rclpy's wait_for_message takes one."""
+        record = self._callback(topic)
+        with subscription.handle:
+            while True:
+                taken = subscription.handle.take_message(subscription.msg_type, subscription.raw)
+                if taken is None:
+                    return
+                record(taken[0])
 
     def _callback(self, topic: str):
         bag = self._bag
