@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-pytestmark = pytest.mark.unit
+pytestmark = pytest.mark.ros  # fresh interpreters: ~7 s, too long for the unit tier
 
 SRC = Path(__file__).resolve().parents[1] / "ros_ws" / "src"
 
