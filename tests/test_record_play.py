@@ -850,15 +850,6 @@ def test_play_remap_topics_offset_rate_clock_restamp_latched(graph, procs, tmp_p
     orig = graph.collect(Imu, "/t/imu", SENSOR)
     clock = graph.collect(Clock, "/clock", QoSProfile(depth=1000))
     early = graph.collect(String, "/t/latched", QoSProfile(depth=10))  # volatile, from the start
-    simrec = procs.start(
-        RECORD_BAG,
-        "/o/imu",
-        "-o",
-        str(tmp_path / "simtime"),
-        "--use-sim-time",
-        "--discovery-interval",
-        "0.05",
-    )  # (--delay below)
     proc = procs.start(
         PLAY_BAG,
         str(bag),
@@ -903,10 +894,44 @@ def test_play_remap_topics_offset_rate_clock_restamp_latched(graph, procs, tmp_p
     ticks = np.array([m.clock.sec * NS + m.clock.nanosec for _, m in clock])
     assert len(ticks) > 30 and np.all(np.diff(ticks) > 0)
     assert ticks[0] == pytest.approx(record[0], abs=30_000_000)
-    # a recorder with --use-sim-time took its record times from the player's /clock
+
+
+def test_play_clock_drives_a_use_sim_time_recorder(graph, procs, tmp_path):
+    """A recorder with --use-sim-time takes its record times from play_bag's /clock. The
+    recorder is the played topic's only subscriber, so --wait-for-subscribers waits for it
+    (it subscribes once it sees the player's publisher)."""
+    bag = small_bag(tmp_path / "opts", n=300, rate=100.0, latched=False)
+    simrec = procs.start(
+        RECORD_BAG,
+        "/t/imu",
+        "-o",
+        str(tmp_path / "simtime"),
+        "--use-sim-time",
+        "--discovery-interval",
+        "0.05",
+    )
+    proc = procs.start(
+        PLAY_BAG,
+        str(bag),
+        "--topics",
+        "/t/imu",
+        "--start-offset",
+        "1",
+        "--rate",
+        "2",
+        "--clock",
+        "50",
+        "--wait-for-subscribers",
+        "60",
+    )
+    rc, out, err = procs.finish(proc, None, timeout=90)
+    assert rc == 0, err
+    assert "no subscriber" not in err
     rc, out, err = procs.finish(simrec, signal.SIGINT)
     assert rc == 0, err
-    assert check_bag(tmp_path / "simtime")["/o/imu"] > 150
+    # 200 played; the first few may go before the recorder's side of discovery has settled
+    assert check_bag(tmp_path / "simtime")["/t/imu"] > 150
+    record = 5 * NS + 1 * NS + np.arange(200) * 10_000_000  # what was recorded, after 1 s
     with bag_io.open_bag(tmp_path / "simtime") as reader:
         times = np.array([t for _, _, t, _ in reader.messages()])
     assert np.all(np.diff(times) >= 0)
