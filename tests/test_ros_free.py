@@ -15,6 +15,17 @@ pytestmark = pytest.mark.ros  # fresh interpreters: ~7 s, too long for the unit 
 SRC = Path(__file__).resolve().parents[1] / "ros_ws" / "src"
 
 CORE_MODULES = (
+    "seat_common",
+    "seat_common.bag",
+    "seat_common.bag.core",
+    "seat_common.cli",
+    "seat_common.jsonable",
+    "seat_common.params_file",
+    "seat_common.resources",
+    "seat_common.settings",
+    "seat_common.topics",
+    "seat_common.validation",
+    "seat_sim",
     "seat_sim.params",
     "seat_sim.scissor",
     "seat_sim.model",
@@ -23,30 +34,29 @@ CORE_MODULES = (
     "seat_sim.simulation",
     "seat_sim.calibration",
     "seat_sim.rig",
-    "seat_sim.bag_io",
-    "seat_sim.validation",
-    "seat_sim.resources",
-    "seat_sim.staged_outputs",
     "seat_sim.cli_simulate",
     "seat_sim.cli_calibrate",
+    "seat_analysis",
     "seat_analysis.ingest",
     "seat_analysis.spectral",
     "seat_analysis.weighting",
     "seat_analysis.analysis",
     "seat_analysis.plots",
     "seat_analysis.cli_analyze_bag",
+    "seat_optimizer",
     "seat_optimizer.problem",
     "seat_optimizer.surrogate",
     "seat_optimizer.pipeline",
     "seat_optimizer.plots",
     "seat_optimizer.cli_optimize",
+    "seat_bringup",
     "seat_bringup.recorder",
     "seat_bringup.player",
     "seat_bringup.suite",
     "seat_bringup.report",
 )
 ROS_MODULES = (  # nodes, their shared ROS helpers, the executables around them
-    "seat_sim.ros_common",
+    "seat_common.ros",
     "seat_sim.simulator_node",
     "seat_analysis.analyzer_node",
     "seat_optimizer.optimizer_node",
@@ -94,18 +104,17 @@ def test_core_modules_import_without_rclpy():
 def test_the_check_sees_a_module_that_loads_rclpy():
     modules = (
         "seat_sim.params",
-        "seat_sim.ros_common",
+        "seat_common.ros",
         "seat_sim.model",
         "seat_sim.simulator_node",
     )
-    assert rclpy_importers(modules) == ["seat_sim.ros_common", "seat_sim.simulator_node"]
+    assert rclpy_importers(modules) == ["seat_common.ros", "seat_sim.simulator_node"]
 
 
 def test_every_module_is_core_or_ros():
-    modules = {  # ros_ws/src/PKG/PKG/a/b.py -> PKG.a.b
-        ".".join(p.relative_to(SRC).with_suffix("").parts[1:])
+    modules = {  # ros_ws/src/PKG/PKG/a/b.py -> PKG.a.b, PKG/PKG/a/__init__.py -> PKG.a
+        ".".join(p.relative_to(SRC).with_suffix("").parts[1:]).removesuffix(".__init__")
         for p in SRC.glob("seat_*/seat_*/**/*.py")
-        if p.name != "__init__.py"
     }
     assert set(CORE_MODULES).isdisjoint(ROS_MODULES)
     assert modules == set(CORE_MODULES) | set(ROS_MODULES)

@@ -14,6 +14,8 @@ from seat_common.settings import (
 )
 from seat_sim.params import PARAM_SPECS, SeatParams
 
+pytestmark = pytest.mark.unit
+
 SPECS = {
     s.name: s
     for s in (
@@ -151,6 +153,7 @@ def test_staged_outputs_files_and_directories_all_or_nothing(tmp_path):
         StagedOutputs({"json": tmp_path / "x", "csv": tmp_path / "x"})
 
 
+@pytest.mark.ros
 def test_seat_common_imports_rclpy_only_in_seat_common_ros():
     import subprocess
     import sys
@@ -168,6 +171,7 @@ def test_seat_common_imports_rclpy_only_in_seat_common_ros():
     assert ros_loaded == "False" and int(modules) >= 9  # every module but seat_common.ros
 
 
+@pytest.mark.ros
 def test_simulate_reads_yaml_1_2_numbers_as_the_node_does(tmp_path):
     import json
     import subprocess
