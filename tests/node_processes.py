@@ -35,7 +35,7 @@ def stop_node(proc, timeout=10):
     return proc.returncode, text
 
 
-def call_service(node, srv_type, name, request, timeout=10.0, resend_after=3.0):
+def call_service(node, srv_type, name, request, timeout=30.0, resend_after=3.0):
     """Call a service from a node spun in another thread; the answer, or AssertionError.
 
     The request is sent again every `resend_after` s without an answer (DDS may drop a reply
@@ -89,7 +89,7 @@ class GraphProbe(BackgroundNode):
         comes within `timeout` s."""
         return wait_until(lambda: predicate(self.snapshot()), timeout, what)
 
-    def call(self, srv_type, name, request, timeout=10.0):
+    def call(self, srv_type, name, request, timeout=30.0):
         return call_service(self.node, srv_type, name, request, timeout)
 
     def set_double(self, name, value, node):

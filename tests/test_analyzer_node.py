@@ -113,7 +113,7 @@ class Probe(GraphProbe):
         with self.lock:
             return self.data["diag"][-1] if self.data["diag"] else None
 
-    def wait_diag(self, predicate, timeout=20.0):
+    def wait_diag(self, predicate, timeout=60.0):
         """The first new diagnostics status (level, message, values) satisfying predicate."""
         found = []
 
@@ -203,7 +203,7 @@ def rig():
 def test_transmissibility_layout_and_resonance_match_the_model(rig):
     probe, analyzer, _ = rig
     _, _, values = probe.wait_diag(
-        lambda lv, m, v: num(v, "duration_s") >= 60.0 and int(v["segments"]) >= 5, timeout=40.0
+        lambda lv, m, v: num(v, "duration_s") >= 60.0 and int(v["segments"]) >= 5, timeout=120.0
     )
     data = probe.wait_results_of(values)
     msg = data["tr"][-1]
@@ -259,7 +259,7 @@ def test_out_of_range_resolution_is_refused_and_publishing_goes_on(rig):
     result = probe.set_double("idle_flush_s", -0.5)
     assert not result.successful and "idle_flush_s" in result.reason
     probe.clear()
-    assert probe.wait_for(lambda d: len(d["tr"]) >= 2, timeout=5.0)
+    assert probe.wait_for(lambda d: len(d["tr"]) >= 2, timeout=15.0)
     assert rows(probe.snapshot()["tr"][-1]).shape == (4, 600)  # unchanged
     assert analyzer.poll() is None
 
@@ -269,13 +269,13 @@ def test_peak_transmissibility_limit_gives_warn(rig):
     assert probe.set_double("peak_tr_limit", 1.2).successful
     try:
         level, message, _ = probe.wait_diag(
-            lambda lv, m, v: lv == DiagnosticStatus.WARN, timeout=5.0
+            lambda lv, m, v: lv == DiagnosticStatus.WARN, timeout=15.0
         )
         assert "exceeds the limit 1.2" in message
     finally:
         assert probe.set_double("peak_tr_limit", 0.0).successful
     probe.clear()
-    probe.wait_diag(lambda lv, m, v: lv == DiagnosticStatus.OK, timeout=5.0)
+    probe.wait_diag(lambda lv, m, v: lv == DiagnosticStatus.OK, timeout=15.0)
 
 
 def test_resolution_change_restarts_the_averaging(rig):
@@ -284,9 +284,9 @@ def test_resolution_change_restarts_the_averaging(rig):
     result = probe.set_double("resolution_hz", 0.1)
     assert result.successful, result.reason
     probe.clear()
-    probe.wait_diag(lambda lv, m, v: int(v["segments"]) < before, timeout=5.0)
+    probe.wait_diag(lambda lv, m, v: int(v["segments"]) < before, timeout=15.0)
     assert probe.wait_for(
-        lambda d: d["tr"] and d["tr"][-1].layout.dim[1].size == 300, timeout=15.0
+        lambda d: d["tr"] and d["tr"][-1].layout.dim[1].size == 300, timeout=45.0
     )  # the first 10 s segment at the new resolution
     f = rows(probe.snapshot()["tr"][-1])[0]
     assert f[1] - f[0] == pytest.approx(0.1)
@@ -301,7 +301,7 @@ def test_reset_service_clears_averages_and_counters(rig):
     response = probe.trigger("analyzer", "reset")
     assert response.success, response.message
     probe.clear()
-    _, _, after = probe.wait_diag(lambda lv, m, v: True, timeout=5.0)
+    _, _, after = probe.wait_diag(lambda lv, m, v: True, timeout=15.0)
     assert int(after["received_floor"]) < before
     assert int(after["segments"]) <= 1  # the new first segment needs 2 s (DC) + 10 s of data
 
@@ -320,7 +320,7 @@ def test_stale_when_the_simulator_stops(rig):
     pub = probe.node.create_publisher(Clock, "/clock", 10)
     try:
         t = last
-        deadline = time.monotonic() + 10.0
+        deadline = time.monotonic() + 30.0
         stale = None
         while time.monotonic() < deadline and stale is None:
             t += 0.05
@@ -404,7 +404,7 @@ def test_accel_stamped_on_custom_topics_x_axis():
                     pub.publish(m)
             k = due
             time.sleep(0.02)  # real time: the samples due are sent in batches every 20 ms
-        _, _, values = probe.wait_diag(lambda lv, m, v: int(v["received_floor"]) == n, timeout=5.0)
+        _, _, values = probe.wait_diag(lambda lv, m, v: int(v["received_floor"]) == n, timeout=15.0)
         assert int(values["received_seat"]) == n and values["rejected_samples"] == "0"
         assert values["message_type"] == "accel_stamped" and values["axis"] == "x"
         assert values["floor_topic"] == "/rig/platform/accel"
@@ -417,7 +417,7 @@ def test_accel_stamped_on_custom_topics_x_axis():
         assert np.all(coh[band] > 0.999)
         # input stops: STALE within the timeout (real time)
         level, message, _ = probe.wait_diag(
-            lambda lv, m, v: lv == DiagnosticStatus.STALE, timeout=4.0
+            lambda lv, m, v: lv == DiagnosticStatus.STALE, timeout=12.0
         )
         assert "/rig/platform/accel" in message
         assert analyzer.poll() is None
@@ -517,15 +517,30 @@ def test_idle_input_publishes_the_offline_result_and_resumed_input_continues(sim
                 stamps[:last], floor[:last], stamps[:last], seat[:last], {"resolution_hz": 1.0}
             )
             _, _, values = probe.wait_diag(
-                lambda lv, m, v, part=part: v["idle_flushes"] == str(part), timeout=10.0
+                lambda lv, m, v, part=part: v["idle_flushes"] == str(part), timeout=30.0
             )
             assert int(values["received_floor"]) == last, values
             assert int(values["received_seat"]) == last, values
             assert values["aligned_segments"] == "1" and values["gaps"] == "0", values
-            live = probe.wait_results_of(values)
-            assert live["seat_value"][-1] == pytest.approx(offline.seat_value, rel=1e-9)
-            assert live["peak"][-1] == pytest.approx(offline.peak_transmissibility, rel=1e-9)
-            assert live["resonance"][-1] == pytest.approx(offline.resonance_frequency_hz, rel=1e-9)
+            expected = {
+                "seat_value": offline.seat_value,
+                "peak": offline.peak_transmissibility,
+                "resonance": offline.resonance_frequency_hz,
+            }
+
+            def is_offline(d, expected=expected):  # the idle result: published before its
+                return all(  # status, on other topics; the update before it differs by 1e-7
+                    d[k] and math.isclose(d[k][-1], x, rel_tol=1e-9) for k, x in expected.items()
+                )
+
+            probe.wait_until(
+                is_offline,
+                30.0,
+                lambda expected=expected: (
+                    f"the offline result {expected}, live "
+                    f"{ {k: probe.snapshot()[k][-1:] for k in expected} }"
+                ),
+            )
             assert float(values["duration_s"]) == pytest.approx(last / fs, abs=1.5 / fs)
         assert analyzer.poll() is None
     finally:

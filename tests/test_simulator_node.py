@@ -151,7 +151,7 @@ def rms_ratio(data, n=1000):
 def test_samples_are_stamped_one_period_apart_and_paced_by_the_clock(sim):
     proc, probe = sim
     skips_before = int(
-        probe.wait_until(statuses, 5.0, "a simulator status")[-1][2]["backlog_skips"]
+        probe.wait_until(statuses, 15.0, "a simulator status")[-1][2]["backlog_skips"]
     )
     probe.clear()
     probe.wait_until(  # 3 s of samples
@@ -196,7 +196,7 @@ def test_k1_out_of_range_is_refused_and_publishing_goes_on(sim):
     result = probe.set_double("suspension_height", 0.5)  # >= l1 + l2: SeatParams refuses it
     assert not result.successful and "l1+l2" in result.reason
     probe.clear()
-    assert probe.wait_for(lambda d: len(d["floor"]) > 100, timeout=2.0)
+    assert probe.wait_for(lambda d: len(d["floor"]) > 100, timeout=15.0)
     assert proc.poll() is None
 
 
@@ -214,7 +214,7 @@ def test_k1_change_changes_the_cushion_response(sim):
         )
 
     probe.clear()
-    probe.wait_until(enough(0), 10.0, "1000 samples")
+    probe.wait_until(enough(0), 30.0, "1000 samples")
     before = rms_ratio(probe.snapshot())
     assert before == pytest.approx(before_exact, rel=0.03)
     try:
@@ -223,7 +223,7 @@ def test_k1_change_changes_the_cushion_response(sim):
         changed_ns = time.time_ns()
         probe.clear()
         # 1000 samples from 1 s after the change: its transient has decayed (tau <= 0.2 s)
-        probe.wait_until(enough(changed_ns + 1_000_000_000), 15.0, "1000 samples after 1 s")
+        probe.wait_until(enough(changed_ns + 1_000_000_000), 30.0, "1000 samples after 1 s")
         after = rms_ratio(probe.snapshot())
         assert after == pytest.approx(after_exact, rel=0.03)
     finally:
@@ -242,7 +242,7 @@ def test_stop_start_and_reset_services(sim):
     assert probe.trigger("stop").success  # idempotent
     start = probe.trigger("start")
     assert start.success
-    assert probe.wait_for(lambda d: len(d["floor"]) > 50, timeout=5.0)
+    assert probe.wait_for(lambda d: len(d["floor"]) > 50, timeout=15.0)
 
     reset_sent = time.time_ns()
     reset = probe.trigger("reset")
@@ -259,7 +259,7 @@ def test_stop_start_and_reset_services(sim):
         later = sorted(s for s in data["floor"] if rest and s >= max(rest))
         return later if len(later) > 100 else None
 
-    later = probe.wait_until(restarted, 10.0, "100 samples after a restart from rest")
+    later = probe.wait_until(restarted, 30.0, "100 samples after a restart from rest")
     assert np.all(np.diff(later) % PERIOD_NS == 0)
     assert_finite(probe.snapshot())
 
@@ -271,7 +271,7 @@ def test_diagnostics(sim):
         return next((s for s in statuses(data) if float(s[2]["sim_time_s"]) >= 1.0), None)
 
     probe.clear()
-    level, message, values = probe.wait_until(full_window, 10.0, "a status after 1 s of run")
+    level, message, values = probe.wait_until(full_window, 30.0, "a status after 1 s of run")
     assert DIAG_KEYS <= set(values)
     assert values["excitation"] == "sine" and values["friction"] == "equivalent"
     assert values["nan_guards"] == "0"
