@@ -1027,8 +1027,9 @@ def _analyzer_result(graph, ns: str) -> dict:
 def test_roundtrip_simulator_record_play_analyzer(graph, procs, tmp_path, clock):
     """simulator -> record_bag -> play_bag -> analyzer gives what analyze_bag gives on the
     recorded bag: once the replay has ended (idle_flush_s), the analyzer's result includes
-    the samples it held back for alignment, so with every message delivered (best effort:
-    the usual case) the results agree to 1e-9; with one lost in transport, within 1 %.
+    the samples it held back for alignment, so with every message delivered the results
+    agree to 1e-9. Best effort may lose a message on a loaded machine, and then the record
+    is another one (a gap splits it): such a replay is played again, into a new analyzer.
     bag_clock: the README's way, play_bag --clock and the analyzer on use_sim_time."""
     bag = tmp_path / "round"
     sim = procs.start(
@@ -1042,20 +1043,6 @@ def test_roundtrip_simulator_record_play_analyzer(graph, procs, tmp_path, clock)
         "em_class:=EM6",
     )
     rec = procs.start(RECORD_BAG, "-o", str(bag))  # the suite's default topics
-    analyzer = procs.start(
-        str(BIN / "analyzer"),
-        "--ros-args",
-        "-r",
-        "__ns:=/replay",
-        "-p",
-        "resolution_hz:=1.0",
-        "-p",
-        "update_rate_hz:=5.0",
-        "-p",
-        f"use_sim_time:={str(clock).lower()}",
-    )
-    results = _analyzer_result(graph, "/replay")
-    diagnostics = graph.collect(DiagnosticArray, "/diagnostics", QoSProfile(depth=100))
     # 4.25 s at 200 Hz in the bag (it flushes every second), then about 1 s more: 1 s
     # segments, 0.5 s hops, the record is not a whole number of hops
     wait_until(
@@ -1079,46 +1066,71 @@ def test_roundtrip_simulator_record_play_analyzer(graph, procs, tmp_path, clock)
         str(expected_json),
         "--quiet",
     )
-    wait_for(lambda: graph.subscribers("/replay/floor/imu") >= 1, what="the analyzer")
-    done = run_cli(
-        PLAY_BAG,
-        str(bag),
-        "--topics",
-        "/seat/floor/imu",
-        "/seat/cushion/imu",
-        "--remap",
-        "/seat/floor/imu:=/replay/floor/imu",
-        "--remap",
-        "/seat/cushion/imu:=/replay/cushion/imu",
-        "--rate",
-        "4",
-        "--wait-for-subscribers",
-        "10",
-        *(["--clock"] if clock else []),
-    )
-    assert done.returncode == 0, done.stderr
-    rc, _, err = procs.finish(expect, None, timeout=60)
-    assert rc == 0, err
-    expected = json.loads(expected_json.read_text())
+    diagnostics = graph.collect(DiagnosticArray, "/diagnostics", QoSProfile(depth=100))
 
-    def replay_status():
+    def replay_status(ns):
         for _, msg in reversed(diagnostics):
             for status in msg.status:
-                if status.hardware_id == "/replay/analyzer":
+                if status.hardware_id == f"{ns}/analyzer":
                     return {kv.key: kv.value for kv in status.values}
         return {}
 
-    wait_for(
-        lambda: replay_status().get("idle_flushes") == "1",
-        timeout=10,
-        what="the analyzer's result of the whole replay",
-    )
-    status = replay_status()
-    every_message = (
-        int(status["received_floor"]) == counts["/seat/floor/imu"]
-        and int(status["received_seat"]) == counts["/seat/cushion/imu"]
-    )
-    rel = 1e-9 if every_message else 0.01
+    def replay(ns):
+        """The bag played into a new analyzer in `ns`: (analyzer, results, its status once
+        it has published the result of the whole replay)."""
+        analyzer = procs.start(
+            str(BIN / "analyzer"),
+            "--ros-args",
+            "-r",
+            f"__ns:={ns}",
+            "-p",
+            "resolution_hz:=1.0",
+            "-p",
+            "update_rate_hz:=5.0",
+            "-p",
+            f"use_sim_time:={str(clock).lower()}",
+        )
+        results = _analyzer_result(graph, ns)
+        wait_for(lambda: graph.subscribers(f"{ns}/floor/imu") >= 1, what="the analyzer")
+        done = run_cli(
+            PLAY_BAG,
+            str(bag),
+            "--topics",
+            "/seat/floor/imu",
+            "/seat/cushion/imu",
+            "--remap",
+            f"/seat/floor/imu:={ns}/floor/imu",
+            "--remap",
+            f"/seat/cushion/imu:={ns}/cushion/imu",
+            "--rate",
+            "4",
+            "--wait-for-subscribers",
+            "30",
+            *(["--clock"] if clock else []),
+        )
+        assert done.returncode == 0, done.stderr
+        wait_for(
+            lambda: replay_status(ns).get("idle_flushes") == "1",
+            timeout=30,
+            what="the analyzer's result of the whole replay",
+        )
+        return analyzer, results, replay_status(ns)
+
+    def every_message(status):
+        return (
+            int(status["received_floor"]) == counts["/seat/floor/imu"]
+            and int(status["received_seat"]) == counts["/seat/cushion/imu"]
+        )
+
+    for attempt in range(3):
+        analyzer, results, status = replay(f"/replay{attempt or ''}")
+        if every_message(status):
+            break
+        procs.finish(analyzer, signal.SIGINT)
+    assert every_message(status), f"three replays lost messages: {status}"
+    rc, _, err = procs.finish(expect, None, timeout=60)
+    assert rc == 0, err
+    expected = json.loads(expected_json.read_text())
     offline = {
         "peak": expected["peak_transmissibility"],
         "resonance": expected["resonance_frequency_hz"],
@@ -1132,9 +1144,9 @@ def test_roundtrip_simulator_record_play_analyzer(graph, procs, tmp_path, clock)
     # before it, without the held-back samples, differs by about 1e-7)
     wait_until(
         lambda: all(
-            math.isclose(latest().get(k, math.nan), x, rel_tol=rel) for k, x in offline.items()
+            math.isclose(latest().get(k, math.nan), x, rel_tol=1e-9) for k, x in offline.items()
         ),
         30.0,
-        lambda: f"the result of analyze_bag {offline} (rel {rel:g}); live {latest()}, {status}",
+        lambda: f"the result of analyze_bag {offline}; live {latest()}, {status}",
     )
     procs.finish(analyzer, signal.SIGINT)
