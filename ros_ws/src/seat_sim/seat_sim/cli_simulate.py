@@ -11,11 +11,12 @@ and taken over the settled part of the run, from max(2 s, 20 % of the run) (at m
 it) to the end; transmissibility_rms is their ratio, as a rig reads a sine dwell. Sample
 stamps start at 0 s. The model runs in 1 s chunks, so memory stays flat for long runs.
 
-Settings (simulation.RUN_SETTINGS and params.PARAM_SPECS) come from the defaults, then
+Settings (simulation.run_settings() and params.PARAM_SPECS) come from the defaults, then
 --params-file (a ROS 2 params file, e.g. the node's), then the flags and -p NAME=VALUE
-(which must not contradict each other). A sweep spans --duration unless its length is given
-(--sweep-duration or sweep_duration); --duration defaults to one pass of a finite excitation
-and to 30 s otherwise.
+(which must not contradict each other). The excitation flags are generated from the
+excitation registry: one per setting, `--f-start` for `f_start` (and `--rms` for
+`rms_mps2`). A sweep spans --duration unless its length is given; --duration defaults to
+one pass of a finite excitation and to 30 s otherwise.
 
 Errors: one line `simulate: error: ...` on stderr, exit status 2 (usage) or 1 (bad value,
 file or run); the bag and JSON appear only when the whole run succeeded.
@@ -36,83 +37,69 @@ from seat_common import topics
 from seat_common.cli import CliError, CliParser, StagedOutputs, run_staged
 from seat_common.jsonable import json_text, jsonable
 from seat_common.params_file import load_ros_parameters
-from seat_common.settings import coerce, parse_overrides
+from seat_common.settings import check_setting, coerce, defaults, parse_overrides
 
 from . import model, simulation
 from .params import FRICTION_MODES, PARAM_SPECS, params_from_mapping
 
 PROG = "simulate"
 DEFAULT_ENDLESS_DURATION_S = 30.0
-# flag dest -> run setting it sets
-FLAG_SETTINGS = {
-    "excitation": "excitation",
-    "frequency": "frequency",
-    "amplitude_mm": "amplitude_mm",
-    "rms": "rms_mps2",
-    "f_start": "f_start",
-    "f_end": "f_end",
-    "sweep_duration": "sweep_duration",
-    "em_class": "em_class",
-    "seed": "seed",
-    "replay_bag": "replay_bag",
-    "replay_topic": "replay_topic",
-    "loop": "loop",
-    "rate": "rate",
-}
+FLAG_ALIASES = {"rms_mps2": "--rms"}  # flags older than the setting's name
+_METAVARS = {"Hz": "HZ", "s": "S", "mm": "MM", "m/s^2": "MPS2"}
 _IGNORED_FILE_KEYS = {"use_sim_time"}
 
 
+def _choice(choices):
+    """A flag value matched case-insensitively to one of `choices` (else as given)."""
+
+    def parse(text: str) -> str:
+        return next((c for c in choices if c.lower() == text.lower()), text)
+
+    return parse
+
+
+def _flag_arguments(spec) -> dict:
+    """argparse keyword arguments of the flag of a run setting."""
+    metavar = _METAVARS.get(spec.unit)
+    unit = f" [{spec.unit}]" if metavar is None and spec.unit not in ("-", "1") else ""
+    kw = {"dest": spec.name, "help": f"{spec.description}{unit}"}
+    if isinstance(spec.default, bool):
+        return {**kw, "action": argparse.BooleanOptionalAction, "default": None}
+    if spec.choices:
+        many = len(spec.choices) > 4
+        names = f"{spec.choices[0]}..{spec.choices[-1]}" if many else "|".join(spec.choices)
+        return {**kw, "type": _choice(spec.choices), "metavar": names}
+    kind = type(spec.default)
+    word = "N" if kind is int else spec.name.rsplit("_", 1)[-1].upper()
+    return {**kw, "type": kind, "metavar": metavar or word}
+
+
+def excitation_flags() -> dict[str, str]:
+    """setting name -> flag of every excitation setting (generated from the registry)."""
+    names = simulation.excitation_settings()
+    return {n: FLAG_ALIASES.get(n, "--" + n.replace("_", "-")) for n in names}
+
+
 def build_parser() -> argparse.ArgumentParser:
-    kinds = simulation.RUN_SETTINGS["excitation"].choices
+    specs = simulation.run_settings()
     p = CliParser(
         prog=PROG,
         description="Run the seat model offline, faster than real time, to a "
         "rosbag2 bag and/or a JSON summary (the simulator node's topics and model).",
     )
-    g = p.add_argument_group("excitation")
-    g.add_argument("--excitation", choices=kinds, help="floor input (default rms_sweep)")
-    g.add_argument("--frequency", type=float, metavar="HZ", help="sine dwell frequency")
-    g.add_argument(
-        "--amplitude-mm",
-        type=float,
-        metavar="MM",
-        help="floor displacement amplitude (sine, sweep)",
-    )
-    g.add_argument(
-        "--rms",
-        type=float,
-        metavar="MPS2",
-        help="floor acceleration r.m.s. [m/s^2] (rms_sweep, random)",
-    )
-    g.add_argument(
-        "--f-start", type=float, metavar="HZ", help="sweep start / random lower band edge"
-    )
-    g.add_argument("--f-end", type=float, metavar="HZ", help="sweep end / random upper band edge")
-    g.add_argument(
-        "--sweep-duration",
-        type=float,
-        metavar="S",
-        help="length of one sweep (default: the run's --duration)",
-    )
-    g.add_argument(
-        "--em-class", type=str.upper, metavar="EM1..EM9", help="ISO 7096 input spectral class (em)"
-    )
-    g.add_argument("--seed", type=int, metavar="N", help="random generator seed (random, em)")
-    g.add_argument("--replay-bag", metavar="BAG", help="bag with the floor acceleration (replay)")
-    g.add_argument(
-        "--replay-topic",
-        metavar="TOPIC",
-        help="Imu/AccelStamped topic in --replay-bag (default /seat/floor/imu)",
-    )
-    g.add_argument(
-        "--loop",
-        action=argparse.BooleanOptionalAction,
-        default=None,
-        help="restart a finite excitation when it ends (default: on)",
-    )
+    g = p.add_argument_group("excitation (one flag per setting of the excitation registry)")
+    for name, flag in excitation_flags().items():
+        spec = specs[name]
+        if name == "excitation":  # the kind: a usage error when unknown
+            text = f"{spec.description} (default {spec.default})"
+            g.add_argument(flag, dest=name, choices=spec.choices, help=text)
+        else:
+            g.add_argument(flag, **_flag_arguments(spec))
     r = p.add_argument_group("run")
     r.add_argument("--duration", type=float, metavar="S", help="length of the run")
-    r.add_argument("--rate", type=float, metavar="HZ", help="sample rate (default 500)")
+    r.add_argument(
+        "--rate", type=float, metavar="HZ", dest="rate", help="sample rate (default 500)"
+    )
     r.add_argument("--friction", choices=FRICTION_MODES, help="friction model")
     r.add_argument(
         "--params-file",
@@ -141,7 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
 # --------------------------------------------------------------------------- configuration
 
 
-def _file_values(path: str) -> tuple[dict, dict]:
+def _file_values(path: str, specs: dict) -> tuple[dict, dict]:
     """(seat values, settings) from a params file; unknown keys are an error."""
     try:
         raw = load_ros_parameters(path, "simulator")
@@ -151,67 +138,78 @@ def _file_values(path: str) -> tuple[dict, dict]:
     for name, value in raw.items():
         if name in PARAM_SPECS:
             seat[name] = value
-        elif name in simulation.RUN_SETTINGS:
-            settings[name] = coerce(name, value, simulation.RUN_SETTINGS)
+        elif name in specs:
+            settings[name] = coerce(name, value, specs)
         elif name not in _IGNORED_FILE_KEYS:
             raise CliError(f"params file {path}: unknown parameter '{name}'")
     return seat, settings
 
 
-def _overrides(items: list[str]) -> tuple[dict, dict]:
+def _overrides(items: list[str], specs: dict) -> tuple[dict, dict]:
     """(seat values, settings) of the -p items."""
     try:
-        values = parse_overrides(items, {**PARAM_SPECS, **simulation.RUN_SETTINGS}, "parameter")
+        values = parse_overrides(items, {**PARAM_SPECS, **specs}, "parameter")
     except ValueError as exc:
         raise CliError(str(exc)) from None
     seat = {k: v for k, v in values.items() if k in PARAM_SPECS}
     return seat, {k: v for k, v in values.items() if k not in PARAM_SPECS}
 
 
-def configure(args: argparse.Namespace):
-    """(seat params, settings, samples, excitation source) from the command line, validated."""
-    seat_values, settings = {}, simulation.default_settings()
-    given: set[str] = set()  # settings set explicitly (file, -p or flag)
+def _flag_values(args: argparse.Namespace, p_settings: dict) -> dict:
+    """The settings given as flags (setting name -> value), checked against -p."""
+    flags = {**excitation_flags(), "rate": "--rate"}
+    given = {name: getattr(args, name) for name in flags}
+    given = {name: value for name, value in given.items() if value is not None}
+    for name, value in given.items():
+        if name in p_settings and p_settings[name] != value:
+            raise CliError(f"{name} is given both as {flags[name]} and as -p")
+    return given
+
+
+def _settings(args: argparse.Namespace, specs: dict) -> tuple[dict, dict, set]:
+    """(seat values, run settings, names given explicitly) of the file, -p and the flags."""
+    seat_values, settings = {}, defaults(specs)
+    given: set[str] = set()
     if args.params_file:
-        file_seat, file_settings = _file_values(args.params_file)
+        file_seat, file_settings = _file_values(args.params_file, specs)
         seat_values.update(file_seat)
         settings.update(file_settings)
         given.update(file_settings)
-    p_seat, p_settings = _overrides(args.overrides)
-    flags = {
-        FLAG_SETTINGS[k]: v for k, v in vars(args).items() if k in FLAG_SETTINGS and v is not None
-    }
-    for name, value in flags.items():
-        if name in p_settings and p_settings[name] != value:
-            raise CliError(f"{name} is given both as a flag and as -p")
+    p_seat, p_settings = _overrides(args.overrides, specs)
+    flags = _flag_values(args, p_settings)
     if args.friction is not None:
         if "friction" in p_seat and p_seat["friction"] != args.friction:
             raise CliError("friction is given both as --friction and as -p")
         p_seat["friction"] = args.friction
     seat_values.update(p_seat)
-    settings.update(p_settings)
-    settings.update(flags)
+    settings.update({**p_settings, **flags})
     given.update(p_settings, flags)
     kind = settings["excitation"]
-    for dest, name in FLAG_SETTINGS.items():
-        kinds = simulation.RUN_SETTINGS[name].kinds
-        if name in flags and kinds and kind not in kinds:
+    for name, flag in excitation_flags().items():
+        kinds = specs[name].kinds
+        if name in flags and kind not in kinds:
             raise CliError(
-                f"--{dest.replace('_', '-')} does not apply to --excitation {kind} "
-                f"(it is for {', '.join(kinds)})"
+                f"{flag} does not apply to --excitation {kind} (it is for {', '.join(kinds)})"
             )
+    return seat_values, settings, given
+
+
+def configure(args: argparse.Namespace):
+    """(seat params, settings, samples, excitation source) from the command line, validated."""
+    specs = simulation.run_settings()
+    seat_values, settings, given = _settings(args, specs)
     try:
         seat = params_from_mapping(seat_values)
         for name, value in settings.items():
-            simulation.check_setting(name, value)
+            check_setting(name, value, specs)
     except ValueError as exc:
         raise CliError(str(exc)) from None
-
     duration = args.duration
     if duration is not None and not (math.isfinite(duration) and duration > 0):
         raise CliError(f"--duration must be a positive number of seconds, got {duration:g}")
-    if kind in ("sweep", "rms_sweep") and duration is not None and "sweep_duration" not in given:
-        settings["sweep_duration"] = duration
+    sweeps = specs["sweep_duration"].kinds if "sweep_duration" in specs else ()
+    if settings["excitation"] in sweeps and duration is not None and "sweep_duration" not in given:
+        settings["sweep_duration"] = duration  # one sweep over the run
     try:
         source = simulation.build_source(settings, settings["rate"])
     except ValueError as exc:
@@ -319,11 +317,14 @@ def run(
 
 def _describe(settings: dict, summary: dict) -> str:
     kind = settings["excitation"]
-    what = {"sine": f"sine {settings['frequency']:g} Hz", "em": f"em {settings['em_class']}"}
+    specs = simulation.run_settings()
+    own = [n for n, spec in specs.items() if spec.kinds and kind in spec.kinds and n != "loop"]
+    own = [n for n in own if n != "excitation"]
+    values = ", ".join(f"{n} {settings[n]}" for n in own)
     tr = summary["transmissibility_rms"]
     tr_text = "n/a (no floor motion)" if tr is None else f"{tr:.4f}"
     return (
-        f"{what.get(kind, kind)}, {summary['duration_s']:g} s at "
+        f"{kind}{f' ({values})' if values else ''}, {summary['duration_s']:g} s at "
         f"{summary['sample_rate_hz']:g} Hz ({summary['samples']} samples), friction "
         f"{summary['friction']}: transmissibility {tr_text} (cushion "
         f"{summary['cushion_rms_mps2']:.4g} / floor {summary['floor_rms_mps2']:.4g} m/s^2 "

@@ -1,48 +1,43 @@
 """A simulation run around the model: settings, excitation source, statistics (no ROS).
 
 Shared by the `simulator` node and the `simulate` CLI, so both build the same excitation
-from the same names and report the same figures:
-
-- `RUN_SETTINGS`: every run setting beside the seat parameters (params.PARAM_SPECS) with
-  unit, default, range and description (seat_common.settings.SettingSpec). The node declares
-  them as ROS parameters; `simulate` reads them from a params file and maps its flags onto them.
-- `build_source(settings, fs)`: the settings -> an `ExcitationSource` (an
-  excitations.Excitation that optionally restarts when it ends).
-- `load_replay(bag, topic)`: a recorded floor acceleration and its sample rate.
-- `sample_stamps_ns`, `all_finite`, `RollingRms`, `RunStatistics`: sample times and the
-  figures the node's diagnostics and the CLI's JSON summary report (gravity-free: the model's
-  accelerations never include g; REP 145 adds it only on the wire).
-
-Excitation settings per kind (unused ones are ignored; `simulate` refuses flags that do not
-apply to the chosen kind):
-
-| kind | settings |
-|---|---|
-| sine | frequency [Hz], amplitude_mm (floor displacement amplitude) |
-| sweep | ADAMS SWEEP displacement chirp: amplitude_mm, f_start -> f_end over sweep_duration |
-| rms_sweep | constant r.m.s. sine sweep (rig protocol): rms_mps2, f_start -> f_end over sweep_duration |
-| random | band-limited Gaussian noise: band f_start..f_end, rms_mps2, seed |
-| em | ISO 7096 input spectral class: em_class, seed |
-| replay | floor acceleration from a bag: replay_bag, replay_topic (mean removed, resampled) |
-
-`loop` restarts a finite excitation at its end (sweeps, replay); without it the floor rests
-after the end (acceleration 0, frequency NaN).
+from the same names and report the same figures. `run_settings()` is every run setting
+beside the seat parameters: `rate`, the `excitation` kind and each registered kind's own
+settings (seat_sim.excitations), `loop`, and the node's pacing and frame settings.
 """
 
 from __future__ import annotations
 
 import collections
+import dataclasses
 import math
 from collections.abc import Mapping
 
 import numpy as np
 
-from seat_common import bag as bag_io
 from seat_common import settings as _settings
 from seat_common.settings import SettingSpec
 
 from . import excitations
+from .excitations import load_replay
 from .model import SimulationResult
+
+__all__ = [
+    "HISTORY_DEPTH",
+    "ExcitationSource",
+    "RollingRms",
+    "RunStatistics",
+    "all_finite",
+    "build_source",
+    "check_setting",
+    "default_settings",
+    "excitation_arguments",
+    "excitation_settings",
+    "load_replay",
+    "run_settings",
+    "sample_stamps_ns",
+    "settle_time_s",
+]
 
 _NS = 1_000_000_000
 
@@ -51,161 +46,88 @@ _NS = 1_000_000_000
 HISTORY_DEPTH = 1000
 
 
-_ALL_KINDS = excitations.EXCITATION_KINDS
-_SWEEPS = ("sweep", "rms_sweep")
+_RATE = SettingSpec(
+    "rate",
+    500.0,
+    "Hz",
+    "sample rate of the simulation and of every published sample",
+    50.0,
+    2000.0,
+)
+_DEFAULT_KIND = "rms_sweep"
+_LOOP = SettingSpec(
+    "loop",
+    True,
+    "-",
+    "restart a finite excitation (sweeps, replay) when it ends; false: the floor rests "
+    "after the end",
+)
+_NODE_SETTINGS = (
+    SettingSpec(
+        "realtime",
+        True,
+        "-",
+        "true: publish in step with the clock; false: run "
+        "speed_factor times faster and publish the simulated time on /clock",
+    ),
+    SettingSpec(
+        "speed_factor",
+        10.0,
+        "1",
+        "simulated seconds per wall-clock second when realtime is false",
+        0.01,
+        1000.0,
+    ),
+    SettingSpec(
+        "tick_period",
+        0.02,
+        "s",
+        "publishing period: the samples due are published in one batch per tick",
+        0.001,
+        1.0,
+    ),
+    SettingSpec(
+        "autostart",
+        True,
+        "-",
+        "start publishing at launch (else wait for the start service)",
+        read_only=True,
+    ),
+    SettingSpec("floor_frame_id", "floor_imu_link", "-", "header.frame_id of floor/imu"),
+    SettingSpec("cushion_frame_id", "cushion_imu_link", "-", "header.frame_id of cushion/imu"),
+)
 
-RUN_SETTINGS: dict[str, SettingSpec] = {
-    s.name: s
-    for s in (
-        SettingSpec(
-            "rate",
-            500.0,
-            "Hz",
-            "sample rate of the simulation and of every published sample",
-            50.0,
-            2000.0,
-        ),
-        SettingSpec(
-            "excitation",
-            "rms_sweep",
-            "-",
-            "floor input: sine (dwell), sweep (ADAMS "
-            "SWEEP displacement chirp), rms_sweep (rig protocol: constant r.m.s. sine "
-            "sweep), random (band-limited noise), em (ISO 7096 class), replay (from a bag)",
-            choices=_ALL_KINDS,
-            kinds=_ALL_KINDS,
-        ),
-        SettingSpec("frequency", 2.0, "Hz", "sine dwell frequency", 0.01, 500.0, kinds=("sine",)),
-        SettingSpec(
-            "amplitude_mm",
-            5.0,
-            "mm",
-            "floor displacement amplitude (sine, sweep)",
-            0.0,
-            500.0,
-            kinds=("sine", "sweep"),
-        ),
-        SettingSpec(
-            "rms_mps2",
-            2.0,
-            "m/s^2",
-            "floor acceleration r.m.s. (rms_sweep, random)",
-            0.0,
-            100.0,
-            kinds=("rms_sweep", "random"),
-        ),
-        SettingSpec(
-            "f_start",
-            0.5,
-            "Hz",
-            "sweep start frequency; lower band edge of random",
-            0.01,
-            500.0,
-            kinds=(*_SWEEPS, "random"),
-        ),
-        SettingSpec(
-            "f_end",
-            20.0,
-            "Hz",
-            "sweep end frequency; upper band edge of random",
-            0.01,
-            500.0,
-            kinds=(*_SWEEPS, "random"),
-        ),
-        SettingSpec(
-            "sweep_duration",
-            60.0,
-            "s",
-            "length of one sweep (sweep, rms_sweep)",
-            0.1,
-            86400.0,
-            kinds=_SWEEPS,
-        ),
-        SettingSpec(
-            "em_class",
-            "EM1",
-            "-",
-            "ISO 7096 input spectral class (em)",
-            choices=tuple(excitations.ISO7096_CLASSES),
-            kinds=("em",),
-        ),
-        SettingSpec(
-            "seed",
-            0,
-            "-",
-            "random generator seed (random, em); reset replays it",
-            0,
-            2**31 - 1,
-            kinds=("random", "em"),
-        ),
-        SettingSpec(
-            "loop",
-            True,
-            "-",
-            "restart a finite excitation (sweeps, replay) when it "
-            "ends; false: the floor rests after the end",
-            kinds=_ALL_KINDS,
-        ),
-        SettingSpec(
-            "replay_bag",
-            "",
-            "-",
-            "rosbag2 bag (directory, .mcap or .db3) holding the "
-            "floor acceleration to replay (replay)",
-            kinds=("replay",),
-        ),
-        SettingSpec(
-            "replay_topic",
-            "/seat/floor/imu",
-            "-",
-            "sensor_msgs/Imu or geometry_msgs/AccelStamped topic in replay_bag, z axis (replay)",
-            kinds=("replay",),
-        ),
-        SettingSpec(
-            "realtime",
-            True,
-            "-",
-            "true: publish in step with the clock; false: run "
-            "speed_factor times faster and publish the simulated time on /clock",
-        ),
-        SettingSpec(
-            "speed_factor",
-            10.0,
-            "1",
-            "simulated seconds per wall-clock second when realtime is false",
-            0.01,
-            1000.0,
-        ),
-        SettingSpec(
-            "tick_period",
-            0.02,
-            "s",
-            "publishing period: the samples due are published in one batch per tick",
-            0.001,
-            1.0,
-        ),
-        SettingSpec(
-            "autostart",
-            True,
-            "-",
-            "start publishing at launch (else wait for the start service)",
-            read_only=True,
-        ),
-        SettingSpec("floor_frame_id", "floor_imu_link", "-", "header.frame_id of floor/imu"),
-        SettingSpec("cushion_frame_id", "cushion_imu_link", "-", "header.frame_id of cushion/imu"),
+
+def run_settings() -> dict[str, SettingSpec]:
+    """name -> SettingSpec of every run setting, generated from the excitation registry (a
+    setting with `kinds` belongs to the excitation: changing it rebuilds the source)."""
+    kinds = excitations.kinds()
+    summaries = ", ".join(f"{k} ({excitations.kind_class(k).summary})" for k in kinds)
+    selector = SettingSpec(
+        "excitation", _DEFAULT_KIND, "-", f"floor input: {summaries}", choices=kinds, kinds=kinds
     )
-}
+    own = {s.name: s for s in (_RATE, selector, _LOOP, *_NODE_SETTINGS)}
+    table = excitations.settings_table()
+    clash = sorted(set(own) & set(table))
+    if clash:
+        raise ValueError(f"an excitation declares run setting(s) {', '.join(clash)} of the run")
+    loop = dataclasses.replace(_LOOP, kinds=kinds)
+    head = {"rate": _RATE, "excitation": selector}
+    return {**head, **table, "loop": loop, **{s.name: s for s in _NODE_SETTINGS}}
 
-EXCITATION_SETTINGS = tuple(name for name, s in RUN_SETTINGS.items() if s.kinds)
+
+def excitation_settings() -> tuple[str, ...]:
+    """The run settings that define the excitation (a change rebuilds it)."""
+    return tuple(name for name, spec in run_settings().items() if spec.kinds)
 
 
 def default_settings() -> dict:
-    return _settings.defaults(RUN_SETTINGS)
+    return _settings.defaults(run_settings())
 
 
 def check_setting(name: str, value) -> None:
     """Raise ValueError with a one-line reason if `value` is not valid for run setting `name`."""
-    _settings.check_setting(name, value, RUN_SETTINGS)
+    _settings.check_setting(name, value, run_settings())
 
 
 # --------------------------------------------------------------------------- excitation
@@ -248,81 +170,19 @@ class ExcitationSource:
         return acc, freq
 
 
-def load_replay(path: str, topic: str) -> tuple[np.ndarray, float]:
-    """(floor acceleration as recorded [m/s^2], sample rate [Hz]) of a bag topic's z axis.
-
-    The rate comes from the header stamps, which must be increasing and evenly spaced (a gap
-    or a jitter beyond half a period would distort the replayed time base). Raises ValueError
-    (BagError included) with a one-line reason.
-    """
-    if not path:
-        raise ValueError("excitation replay needs replay_bag (a bag with the floor acceleration)")
-    try:
-        series = bag_io.read_acceleration(path, topic)
-    except bag_io.BagError as exc:
-        raise ValueError(str(exc)) from None
-    if len(series) < 2:
-        raise ValueError(f"topic '{topic}' in '{path}' has {len(series)} message(s), need >= 2")
-    steps = np.diff(series.stamp_ns)
-    if np.any(steps <= 0):
-        raise ValueError(f"topic '{topic}' in '{path}': header stamps are not increasing")
-    period = float(np.median(steps))
-    worst = int(np.argmax(np.abs(steps - period)))
-    if abs(steps[worst] - period) > 0.5 * period:
-        raise ValueError(
-            f"topic '{topic}' in '{path}' is not evenly sampled: step of "
-            f"{steps[worst] / 1e6:g} ms at sample {worst + 1} (typical {period / 1e6:g} ms)"
-        )
-    fs = (len(series) - 1) * 1e9 / float(series.stamp_ns[-1] - series.stamp_ns[0])
-    return series.value, fs
-
-
 def excitation_arguments(settings: Mapping, fs: float) -> tuple[str, dict]:
-    """(kind, excitations.make_excitation keyword arguments) from run settings."""
-    kind = settings["excitation"]
-    s = settings
-    if kind == "sine":
-        return kind, {"frequency_hz": s["frequency"], "amplitude_m": s["amplitude_mm"] * 1e-3}
-    if kind == "sweep":
-        return kind, {
-            "amplitude": s["amplitude_mm"],
-            "amplitude_unit_scale": 1e-3,
-            "x0": 0.0,
-            "f0": s["f_start"],
-            "x1": s["sweep_duration"],
-            "f1": s["f_end"],
-            "dx": 0.01,
-            "duration_s": None,
-        }
-    if kind == "rms_sweep":
-        return kind, {
-            "f_start_hz": s["f_start"],
-            "f_end_hz": s["f_end"],
-            "rms_mps2": s["rms_mps2"],
-            "duration_s": s["sweep_duration"],
-            "ramp_s": min(1.0, 0.25 * s["sweep_duration"]),
-        }
-    if kind == "random":
-        return kind, {
-            "f_low_hz": s["f_start"],
-            "f_high_hz": s["f_end"],
-            "rms_mps2": s["rms_mps2"],
-            "seed": s["seed"],
-        }
-    if kind == "em":
-        return kind, {"em_class": s["em_class"], "seed": s["seed"]}
-    if kind == "replay":
-        samples, source_fs = load_replay(s["replay_bag"], s["replay_topic"])
-        return kind, {"samples_mps2": samples, "source_fs": source_fs}
-    raise ValueError(f"unknown excitation {kind!r}: choose one of {', '.join(_ALL_KINDS)}")
+    """(kind, constructor keyword arguments) of the excitation of run settings."""
+    cls = excitations.kind_class(settings["excitation"])
+    return cls.name, cls.arguments(settings, fs)
 
 
 def build_source(settings: Mapping, fs: float) -> ExcitationSource:
     """The excitation of `settings` at `fs`; ValueError with a one-line reason if invalid."""
-    for name in EXCITATION_SETTINGS:
-        check_setting(name, settings[name])
-    kind, kwargs = excitation_arguments(settings, fs)
-    return ExcitationSource(excitations.make_excitation(kind, fs, **kwargs), settings["loop"])
+    specs = run_settings()
+    for name, spec in specs.items():
+        if spec.kinds:
+            _settings.check_setting(name, settings[name], specs)
+    return ExcitationSource(excitations.build(settings, fs), settings["loop"])
 
 
 # --------------------------------------------------------------------------- samples

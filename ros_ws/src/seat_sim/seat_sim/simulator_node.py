@@ -2,7 +2,8 @@
 
 Thin ROS shell over seat_sim.model (make_simulator), seat_sim.simulation (excitation source,
 statistics) and seat_sim.params: it declares the parameters of params.PARAM_SPECS and
-simulation.RUN_SETTINGS, validates changes with the same core checks, and turns each batch
+simulation.run_settings() (the excitation parameters come from the excitation registry),
+validates changes with the same core checks, and turns each batch
 of samples into messages.
 
 Topics (relative to the node namespace, default /seat), sensor-data QoS (best effort,
@@ -64,6 +65,7 @@ from seat_common.ros import (
     stage_parameters,
     watch_parameters,
 )
+from seat_common.settings import check_setting
 from seat_common.topics import STANDARD_GRAVITY
 
 from . import model, simulation
@@ -73,9 +75,6 @@ NODE_NAME = "simulator"
 STATUS_NAME = "seat_sim: simulator"
 HISTORY_DEPTH = simulation.HISTORY_DEPTH
 _NS = 1_000_000_000
-
-
-_ALL_SPECS = {**PARAM_SPECS, **simulation.RUN_SETTINGS}
 
 
 @dataclass
@@ -93,7 +92,10 @@ class SimulatorNode(Node):
     def __init__(self, **kwargs) -> None:
         kwargs.setdefault("namespace", topics.DEFAULT_NAMESPACE)
         super().__init__(NODE_NAME, **kwargs)
-        self._double_params, values = declare_settings(self, _ALL_SPECS)
+        self._run_specs = simulation.run_settings()
+        self._excitation_settings = set(simulation.excitation_settings())
+        specs = {**PARAM_SPECS, **self._run_specs}
+        self._double_params, values = declare_settings(self, specs)
         plan = self._plan(values, initial=True)
 
         self._seat = plan.seat
@@ -150,13 +152,13 @@ class SimulatorNode(Node):
     # ------------------------------------------------------------------ parameters
     def _plan(self, values: dict, initial: bool = False) -> _Plan:
         """Validate a complete set of parameter values; build what has to change."""
-        for name in simulation.RUN_SETTINGS:
-            simulation.check_setting(name, values[name])
+        for name in self._run_specs:
+            check_setting(name, values[name], self._run_specs)
         seat = params_from_mapping({k: values[k] for k in PARAM_SPECS})
         plan = _Plan(values=values, seat=seat)
         old = None if initial else self._values_now
         changed = set(values) if old is None else {k for k in values if values[k] != old[k]}
-        if changed & {"rate", *simulation.EXCITATION_SETTINGS}:
+        if changed & {"rate", *self._excitation_settings}:
             plan.source = simulation.build_source(values, values["rate"])
         family_changed = old is not None and (
             (seat.friction in model.LINEAR_MODES) != (old["friction"] in model.LINEAR_MODES)
