@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from seat_analysis import analysis, weighting
+from seat_analysis import analysis, comfort, weighting
 from seat_sim import excitations, model
 from seat_sim.params import SeatParams
 
@@ -48,7 +48,7 @@ def test_random_input_with_noise_meets_accuracy(random_case):
     # SEAT against the exact spectral SEAT for this floor PSD
     f, gff = scipy.signal.welch(floor, fs, nperseg=int(20 * fs))
     sel = (f > 0.3) & (f < 0.45 * fs)
-    exact_seat = weighting.seat_value_from_spectra(
+    exact_seat = comfort.seat_value_from_spectra(
         f[sel], gff[sel], model.frequency_response(params, f[sel]), "Wk"
     )
     assert res.seat_value == pytest.approx(exact_seat, rel=0.03)

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
-from seat_analysis import analysis, cli_analyze_bag, weighting
+from seat_analysis import analysis, cli_analyze_bag, comfort
 from seat_common import bag as bag_io
 from seat_sim import model
 from seat_sim.params import SeatParams
@@ -276,7 +276,7 @@ def test_random_seat_matches_spectral_seat(random_run):
     floor = bag_io.read_acceleration(random_run["bag"], FLOOR)
     fs = random_run["doc"]["sample_rate_hz"]
     f, g_ff = scipy.signal.welch(floor.value - floor.value.mean(), fs, nperseg=int(20 * fs))
-    exact = weighting.seat_value_from_spectra(f, g_ff, model.frequency_response(SeatParams(), f))
+    exact = comfort.seat_value_from_spectra(f, g_ff, model.frequency_response(SeatParams(), f))
     seat = random_run["doc"]["seat_value"]
     assert abs(seat / exact - 1) < 0.03, (seat, exact)
 

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import scipy.signal
 
+from seat_analysis import comfort
 from seat_analysis import weighting as wt
 
 KINDS = ("Wk", "Wd")
@@ -162,7 +163,7 @@ def test_metrics_of_a_weighted_sine():
     x = 9.81 + amp * np.sin(2 * np.pi * f * t)  # gravity offset, as an IMU reports it
     aw_full = wt.weight(x - 9.81, fs, kind)
     steady = aw_full[10 * fs :]  # 30 s = 150 whole cycles after the transient
-    m = wt.ComfortMetrics(fs)
+    m = comfort.ComfortMetrics(fs)
     m.update(steady)
     w = float(wt.weighting_factor(kind, f))
     T = len(steady) / fs
@@ -173,7 +174,7 @@ def test_metrics_of_a_weighted_sine():
     assert m.mtvv == pytest.approx(w * amp / math.sqrt(2), rel=1e-3)
     assert m.duration_s == pytest.approx(T) and m.samples == len(steady)
     # whole record, gravity removed by metrics_of_record: start transient barely matters
-    rec = wt.metrics_of_record(x, fs, kind)
+    rec = comfort.metrics_of_record(x, fs, kind)
     assert set(rec) == {"aw", "vdv", "mtvv", "crest_factor"}
     assert rec["aw"] == pytest.approx(w * amp / math.sqrt(2), rel=0.01)
 
@@ -187,14 +188,14 @@ def test_mtvv_of_bursts():
         return amp * np.sin(2 * np.pi * f * t)  # whole cycles of 8 Hz
 
     long_burst = np.concatenate([quiet, burst(2.0), quiet])
-    m = wt.ComfortMetrics(fs, tau_s=1.0)
+    m = comfort.ComfortMetrics(fs, tau_s=1.0)
     m.update(long_burst)
     assert m.mtvv == pytest.approx(amp / math.sqrt(2), rel=1e-6)
     assert m.aw == pytest.approx(amp / math.sqrt(2) * math.sqrt(2.0 / 12.0), rel=1e-6)
     assert m.crest_factor > 3  # a transient signal: MTVV/aw and crest factor are large
 
     short = np.concatenate([quiet, burst(0.25), quiet])
-    m = wt.ComfortMetrics(fs, tau_s=1.0)
+    m = comfort.ComfortMetrics(fs, tau_s=1.0)
     m.update(short)
     assert m.mtvv == pytest.approx(amp / math.sqrt(2) * math.sqrt(0.25), rel=1e-6)
 
@@ -203,21 +204,21 @@ def test_mtvv_of_bursts():
     assert np.max(rms_hist) <= m.mtvv + 1e-12
 
     # exponential running r.m.s. (ISO 8041) of a steady sine settles on its r.m.s.
-    m = wt.ComfortMetrics(fs, tau_s=1.0, running="exponential")
+    m = comfort.ComfortMetrics(fs, tau_s=1.0, running="exponential")
     m.update(burst(12.0))
     assert m.mtvv == pytest.approx(amp / math.sqrt(2), rel=0.01)
     assert m.running_rms == pytest.approx(amp / math.sqrt(2), rel=0.01)
 
 
 def test_mtvv_needs_a_full_tau():
-    m = wt.ComfortMetrics(100.0, tau_s=1.0)
+    m = comfort.ComfortMetrics(100.0, tau_s=1.0)
     m.update(np.ones(99))
     assert math.isnan(m.mtvv)
     m.update(np.ones(1))
     assert m.mtvv == pytest.approx(1.0)
     m.reset()
     assert m.samples == 0 and m.aw == 0.0 and math.isnan(m.crest_factor)
-    assert math.isnan(wt.metrics_of_record(np.ones(50), 100.0, kind=None)["mtvv"])
+    assert math.isnan(comfort.metrics_of_record(np.ones(50), 100.0, kind=None)["mtvv"])
 
 
 @pytest.mark.parametrize("running", ["linear", "exponential"])
@@ -225,9 +226,9 @@ def test_chunking_invariance_of_metrics(running):
     rng = np.random.default_rng(RNG_SEED)
     fs = 500
     a = rng.standard_normal(12_000) * np.linspace(0.2, 2.0, 12_000)
-    whole = wt.ComfortMetrics(fs, running=running)
+    whole = comfort.ComfortMetrics(fs, running=running)
     r_whole = whole.update(a)
-    chunked = wt.ComfortMetrics(fs, running=running)
+    chunked = comfort.ComfortMetrics(fs, running=running)
     parts, i = [], 0
     while i < len(a):
         n = int(rng.integers(0, 700))
@@ -241,7 +242,7 @@ def test_chunking_invariance_of_metrics(running):
 
 
 def test_non_finite_metrics_do_not_crash():
-    m = wt.ComfortMetrics(100.0)
+    m = comfort.ComfortMetrics(100.0)
     m.update(np.array([1.0, np.nan, np.inf, 2.0] * 50))
     assert math.isnan(m.aw) and math.isnan(m.vdv)
 
@@ -254,12 +255,12 @@ def test_seat_value_of_a_halving_seat():
     )
     seat = 0.5 * floor
     ff, fseat = wt.WeightingFilter("Wk", fs), wt.WeightingFilter("Wk", fs)
-    mf, ms = wt.ComfortMetrics(fs), wt.ComfortMetrics(fs)
+    mf, ms = comfort.ComfortMetrics(fs), comfort.ComfortMetrics(fs)
     for i in range(0, len(floor), 250):  # the streaming path, as the analyzer runs it
         mf.update(ff.process(floor[i : i + 250]))
         ms.update(fseat.process(seat[i : i + 250]))
-    assert wt.seat_value(ms.aw, mf.aw) == pytest.approx(0.5, rel=1e-9)
-    assert math.isnan(wt.seat_value(0.3, 0.0))
+    assert comfort.seat_value(ms.aw, mf.aw) == pytest.approx(0.5, rel=1e-9)
+    assert math.isnan(comfort.seat_value(0.3, 0.0))
 
 
 def test_spectral_seat_matches_time_domain_seat():
@@ -273,16 +274,16 @@ def test_spectral_seat_matches_time_domain_seat():
     params = SeatParams()
     cushion = model.simulate(params, floor, fs).cushion_acceleration
     skip = 10 * fs  # seat and weighting start transients
-    aw_seat = wt.metrics_of_record(cushion[skip:], fs, "Wk")["aw"]
-    aw_floor = wt.metrics_of_record(floor[skip:], fs, "Wk")["aw"]
-    seat_time = wt.seat_value(aw_seat, aw_floor)
+    aw_seat = comfort.metrics_of_record(cushion[skip:], fs, "Wk")["aw"]
+    aw_floor = comfort.metrics_of_record(floor[skip:], fs, "Wk")["aw"]
+    seat_time = comfort.seat_value(aw_seat, aw_floor)
 
     f, g_ff = scipy.signal.welch(floor, fs, nperseg=16 * fs)
     H = model.frequency_response(params, f)
-    seat_spec = wt.seat_value_from_spectra(f, g_ff, H, "Wk")
+    seat_spec = comfort.seat_value_from_spectra(f, g_ff, H, "Wk")
     assert seat_spec == pytest.approx(seat_time, rel=0.03)
     # and it is a real check: an unweighted or differently weighted SEAT differs
-    assert abs(wt.seat_value_from_spectra(f, g_ff, H, "Wd") / seat_time - 1) > 0.03
+    assert abs(comfort.seat_value_from_spectra(f, g_ff, H, "Wd") / seat_time - 1) > 0.03
 
 
 # ------------------------------------------------------------------ bad arguments
@@ -303,19 +304,19 @@ def test_spectral_seat_matches_time_domain_seat():
         lambda: wt.weight(np.zeros(10), 0.0, "Wk"),
         lambda: wt.weight(np.zeros(10), 100.0, "W"),
         lambda: wt.weight(3.0, 100.0, "Wk"),
-        lambda: wt.ComfortMetrics(0.0),
-        lambda: wt.ComfortMetrics(100.0, tau_s=0.0),
-        lambda: wt.ComfortMetrics(100.0, running="peak"),
-        lambda: wt.ComfortMetrics(100.0, history_rate_hz=-1.0),
-        lambda: wt.ComfortMetrics(100.0).update(np.zeros((2, 2))),
-        lambda: wt.metrics_of_record(np.zeros(100), 100.0, kind="Wx"),
-        lambda: wt.seat_value(-0.1, 1.0),
-        lambda: wt.seat_value(0.1, float("nan")),
-        lambda: wt.seat_value("0.1", 1.0),
-        lambda: wt.seat_value_from_spectra([1, 2, 3], [1, 1], [1, 1, 1], "Wk"),
-        lambda: wt.seat_value_from_spectra([1, 3, 2], [1, 1, 1], [1, 1, 1], "Wk"),
-        lambda: wt.seat_value_from_spectra([1, 2, 3], [1, -1, 1], [1, 1, 1], "Wk"),
-        lambda: wt.seat_value_from_spectra([1, 2, 3], [1, 1, 1], [1, 1, 1], "Wz"),
+        lambda: comfort.ComfortMetrics(0.0),
+        lambda: comfort.ComfortMetrics(100.0, tau_s=0.0),
+        lambda: comfort.ComfortMetrics(100.0, running="peak"),
+        lambda: comfort.ComfortMetrics(100.0, history_rate_hz=-1.0),
+        lambda: comfort.ComfortMetrics(100.0).update(np.zeros((2, 2))),
+        lambda: comfort.metrics_of_record(np.zeros(100), 100.0, kind="Wx"),
+        lambda: comfort.seat_value(-0.1, 1.0),
+        lambda: comfort.seat_value(0.1, float("nan")),
+        lambda: comfort.seat_value("0.1", 1.0),
+        lambda: comfort.seat_value_from_spectra([1, 2, 3], [1, 1], [1, 1, 1], "Wk"),
+        lambda: comfort.seat_value_from_spectra([1, 3, 2], [1, 1, 1], [1, 1, 1], "Wk"),
+        lambda: comfort.seat_value_from_spectra([1, 2, 3], [1, -1, 1], [1, 1, 1], "Wk"),
+        lambda: comfort.seat_value_from_spectra([1, 2, 3], [1, 1, 1], [1, 1, 1], "Wz"),
     ],
 )
 def test_bad_arguments_raise_value_error(call):

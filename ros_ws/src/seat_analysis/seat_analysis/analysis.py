@@ -21,7 +21,7 @@ import numpy as np
 from seat_common.jsonable import finite_or_none, jsonable
 from seat_common.settings import SettingSpec, merge_settings
 
-from . import ingest, spectral, weighting
+from . import comfort, ingest, spectral, weighting
 
 ANALYSIS_SETTINGS: dict[str, SettingSpec] = {
     s.name: s
@@ -379,7 +379,7 @@ class SeatAnalysis:
                     k: weighting.WeightingFilter(self.settings["weighting"], b.fs)
                     for k in ("floor", "seat")
                 }
-                self._metrics = {k: weighting.ComfortMetrics(b.fs) for k in ("floor", "seat")}
+                self._metrics = {k: comfort.ComfortMetrics(b.fs) for k in ("floor", "seat")}
             if self._estimator is None:
                 self._build_estimator(b.fs)
             if b.starts_new_segment:
@@ -426,7 +426,7 @@ class SeatAnalysis:
             m = self._metrics[k]
             setattr(res, k, StreamMetrics(m.aw, m.vdv, m.mtvv, m.crest_factor))
         res.seat_value = (
-            weighting.seat_value(res.seat.aw, res.floor.aw) if res.floor.aw > 0 else math.nan
+            comfort.seat_value(res.seat.aw, res.floor.aw) if res.floor.aw > 0 else math.nan
         )
         if self._estimator.samples < self._estimator.nperseg:
             return res

@@ -17,7 +17,7 @@ Panels of :func:`analysis_figure`:
 The weighted histories are recomputed with the core's own pieces, exactly as
 ``analysis.SeatAnalysis`` does: ``ingest.StreamAligner`` (same rate, gap, DC and latency
 settings), one ``weighting.WeightingFilter`` per stream restarted at every segment and one
-``weighting.ComfortMetrics`` per stream, so the a_w / MTVV of the curves equal the result's.
+``comfort.ComfortMetrics`` per stream, so the a_w / MTVV of the curves equal the result's.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import analysis, ingest, weighting
+from . import analysis, comfort, ingest, weighting
 
 __all__ = [
     "WeightedHistories",
@@ -98,7 +98,7 @@ def weighted_histories(
     fs = blocks[0].fs
     filters = {k: weighting.WeightingFilter(kind, fs) for k in ("floor", "seat")}
     metrics = {
-        k: weighting.ComfortMetrics(fs, tau_s, history_rate_hz=history_rate_hz)
+        k: comfort.ComfortMetrics(fs, tau_s, history_rate_hz=history_rate_hz)
         for k in ("floor", "seat")
     }
     step = max(1, int(round(fs / history_rate_hz)))

@@ -1,38 +1,9 @@
-"""ISO 2631-1 whole-body frequency weightings (Wk, Wd) and the clause-6 comfort metrics.
+"""ISO 2631-1 whole-body frequency weightings Wk and Wd (Annex A, ISO 8041), exact (no ROS).
 
-Pure numpy/scipy, no ROS. Units are SI throughout: frequencies in Hz, sample rates in
-samples/s, accelerations in m/s^2, times in s.
-
-Weighting (ISO 2631-1:1997 Annex A, ISO 8041; constants in /work/shared/paper/NOTES.md):
-
-    H(s) = Hh(s) Hl(s) Ht(s) Hs(s),   s = j 2 pi f
-
-- `weighting_response(kind, f)` evaluates that exact analog H; `weighting_factor` is |H|.
-- `WeightingFilter(kind, fs)` weights a stream block by block. It is a causal FIR whose
-  taps are the inverse DFT of the exact H sampled on a fine grid (spacing <= 1/20 Hz), so
-  its response *is* H at every frequency up to 0.4 fs (no bilinear warping, no fitted
-  approximation), rolled smoothly to zero between 0.4 fs and the Nyquist frequency. The
-  taps cover the 10 s the 0.4 Hz high-pass needs to decay (its poles decay as
-  exp(-1.78 t): 2e-8 after 10 s). It runs as a partitioned FFT convolution with no block latency:
-  the first P taps directly, the rest by uniformly partitioned overlap-save, so a block
-  costs O(P + L/P) per sample instead of O(L). Measured realised response vs the exact H,
-  0.5 Hz .. min(80 Hz, 0.4 fs): within 0.02 % in magnitude and 0.2 mrad in phase at every
-  fs >= 10 Hz (this bound is checked when the taps are built).
-  Where the Nyquist frequency is close to the top of the band (fs < ~500 Hz) the
-  band-limited H is slightly non-causal (its roll-off rings before t = 0); the filter
-  then keeps that pre-ringing and delays its output by `delay_s` (a whole number of
-  samples, chosen at design time as the smallest that meets the accuracy): Wk / Wd
-  0 / 0 at 2000 Hz, 2 / 2 ms at 1000, 0 / 22 ms at 500, 27.5 ms at 400, 72 / 76 ms at 250,
-  155 ms at 200 and 0.31 s at 100 Hz (about 31 samples wherever 80 Hz >= 0.4 fs).
-- `weight(x, fs, kind)` weights a whole record offline by multiplying its zero-padded
-  rfft by the same band-limited H; it equals the streaming output advanced by `delay_s`.
-
-Metrics (ISO 2631-1 clause 6): `ComfortMetrics`, `metrics_of_record`, `seat_value`,
-`seat_value_from_spectra` (ISO 10326-1 SEAT).
-
-Non-finite input samples are the caller's problem, but never raise: a NaN/inf sample
-makes the filter's next len(taps) + 2 P outputs non-finite, after which it recovers by
-itself; in `ComfortMetrics` it makes aw, vdv, peak (and mtvv) NaN until `reset()`.
+`weighting_response` is the analog H; `WeightingFilter` weights a stream block by block
+with a causal FIR sampled from H (exact up to 0.4 fs, rolled off to Nyquist), run as a
+zero-latency partitioned FFT convolution; `weight` weights a whole record offline.
+Design and accuracy: docs/analysis.md, ISO 2631-1 weighting.
 """
 
 from __future__ import annotations
@@ -45,24 +16,20 @@ import scipy.fft
 import scipy.signal
 
 __all__ = [
-    "WEIGHTINGS",
-    "THIRD_OCTAVE_HZ",
     "ISO2631_TABLE3",
     "TABLE3_MISPRINTS",
-    "weighting_response",
-    "weighting_factor",
-    "band_limited_response",
+    "THIRD_OCTAVE_HZ",
+    "WEIGHTINGS",
     "WeightingFilter",
+    "band_limited_response",
     "weight",
-    "ComfortMetrics",
-    "metrics_of_record",
-    "seat_value",
-    "seat_value_from_spectra",
+    "weighting_factor",
+    "weighting_response",
 ]
 
 _Q_BUTTERWORTH = 1.0 / math.sqrt(2.0)
 
-# ISO 2631-1:1997 Table A.2 / ISO 8041 Table: band-limiting (f1, Q1, f2, Q2),
+# ISO 2631-1:1997 Table A.2 / ISO 8041: band-limiting (f1, Q1, f2, Q2),
 # a-v transition (f3, f4, Q4), upward step (f5, Q5, f6, Q6), gain K. Frequencies in Hz.
 # A stage whose constants are '-' in the standard is None here and is left out of H.
 WEIGHTINGS: dict[str, dict[str, float | None]] = {
@@ -99,30 +66,9 @@ WEIGHTINGS: dict[str, dict[str, float | None]] = {
 # Nominal one-third-octave centre frequencies of ISO 2631-1's range, 0.5 .. 80 Hz
 # (preferred numbers; the exact centres are 10**(n/10)).
 THIRD_OCTAVE_HZ: tuple[float, ...] = (
-    0.5,
-    0.63,
-    0.8,
-    1.0,
-    1.25,
-    1.6,
-    2.0,
-    2.5,
-    3.15,
-    4.0,
-    5.0,
-    6.3,
-    8.0,
-    10.0,
-    12.5,
-    16.0,
-    20.0,
-    25.0,
-    31.5,
-    40.0,
-    50.0,
-    63.0,
-    80.0,
-)
+    0.5, 0.63, 0.8, 1.0, 1.25, 1.6, 2.0, 2.5, 3.15, 4.0, 5.0, 6.3, 8.0, 10.0, 12.5, 16.0, 20.0,
+    25.0, 31.5, 40.0, 50.0, 63.0, 80.0,
+)  # fmt: skip
 
 # ISO 2631-1:1997 Table 3, weighting factors x 1000 at the nominal band frequencies.
 # Values as printed; cross-checked against three independent public transcriptions of
@@ -132,69 +78,15 @@ THIRD_OCTAVE_HZ: tuple[float, ...] = (
 # 212 but the formula gives 201.7 (its neighbours 253 and 161 fit the formula to 0.1 %),
 # so 212 looks like a misprint of 202; use `weighting_factor` for computation.
 ISO2631_TABLE3: dict[str, dict[float, float]] = {
-    "Wk": dict(
-        zip(
-            THIRD_OCTAVE_HZ,
-            (
-                418,
-                459,
-                477,
-                482,
-                484,
-                494,
-                531,
-                631,
-                804,
-                967,
-                1039,
-                1054,
-                1036,
-                988,
-                902,
-                768,
-                636,
-                513,
-                405,
-                314,
-                246,
-                186,
-                132,
-            ),
-            strict=True,
-        )
-    ),
-    "Wd": dict(
-        zip(
-            THIRD_OCTAVE_HZ,
-            (
-                853,
-                944,
-                992,
-                1011,
-                1008,
-                968,
-                890,
-                776,
-                642,
-                512,
-                409,
-                323,
-                253,
-                212,
-                161,
-                125,
-                100,
-                80.0,
-                63.2,
-                49.4,
-                38.8,
-                29.5,
-                21.1,
-            ),
-            strict=True,
-        )
-    ),
-}
+    "Wk": dict(zip(THIRD_OCTAVE_HZ, (
+        418, 459, 477, 482, 484, 494, 531, 631, 804, 967, 1039, 1054, 1036, 988, 902, 768, 636,
+        513, 405, 314, 246, 186, 132,
+    ), strict=True)),
+    "Wd": dict(zip(THIRD_OCTAVE_HZ, (
+        853, 944, 992, 1011, 1008, 968, 890, 776, 642, 512, 409, 323, 253, 212, 161, 125, 100,
+        80.0, 63.2, 49.4, 38.8, 29.5, 21.1,
+    ), strict=True)),
+}  # fmt: skip
 # (kind, nominal Hz) -> the Annex A formula's value x 1000, rounded like the table.
 TABLE3_MISPRINTS: dict[tuple[str, float], float] = {("Wd", 10.0): 202}
 
@@ -207,13 +99,13 @@ _ACCURACY = 2.0e-4  # target max |R e^{jwD} / H - 1| over 0.5 Hz .. min(80 Hz, 0
 
 
 # --------------------------------------------------------------------------- validation
-def _check_kind(kind) -> str:
+def check_kind(kind) -> str:
     if kind not in WEIGHTINGS:
         raise ValueError(f"unknown weighting {kind!r} (known: {', '.join(WEIGHTINGS)})")
     return kind
 
 
-def _check_positive(name: str, value, unit: str) -> float:
+def check_positive(name: str, value, unit: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ValueError(f"{name} must be a number [{unit}], got {value!r}")
     value = float(value)
@@ -222,14 +114,14 @@ def _check_positive(name: str, value, unit: str) -> float:
     return value
 
 
-def _check_fs(fs, minimum: float = 0.0) -> float:
-    fs = _check_positive("fs", fs, "Hz")
+def check_fs(fs, minimum: float = 0.0) -> float:
+    fs = check_positive("fs", fs, "Hz")
     if fs < minimum:
         raise ValueError(f"fs = {fs:g} Hz is below {minimum:g} Hz (the weighting starts at 0.5 Hz)")
     return fs
 
 
-def _as_1d(name: str, x) -> np.ndarray:
+def as_1d(name: str, x) -> np.ndarray:
     arr = np.atleast_1d(np.asarray(x, dtype=float))
     if arr.ndim != 1:
         raise ValueError(f"{name} must be one-dimensional, got shape {arr.shape}")
@@ -244,7 +136,7 @@ def weighting_response(kind: str, f_hz) -> np.ndarray:
     the complex conjugate). Returns a complex ndarray of f_hz's shape, dimensionless
     (weighted acceleration per unweighted acceleration).
     """
-    c = WEIGHTINGS[_check_kind(kind)]
+    c = WEIGHTINGS[check_kind(kind)]
     s = 2j * np.pi * np.asarray(f_hz, dtype=float)
 
     def w(name):
@@ -280,7 +172,7 @@ def band_limited_response(kind: str, f_hz, fs: float) -> np.ndarray:
     """The response the digital weighting realises at sample rate fs [Hz]: the exact H up
     to 0.4 fs, rolled smoothly to zero at fs/2 (a real sampled filter cannot have the
     complex value H(fs/2) at the Nyquist frequency; the standard's band ends at 80 Hz)."""
-    fs = _check_fs(fs, _MIN_FS)
+    fs = check_fs(fs, _MIN_FS)
     f = np.asarray(f_hz, dtype=float)
     return weighting_response(kind, f) * _taper(f, fs)
 
@@ -330,7 +222,7 @@ def _partition_size(n_taps: int) -> int:
 
 
 class WeightingFilter:
-    """Streaming ISO 2631-1 frequency weighting (exact analog H, see the module docstring).
+    """Streaming ISO 2631-1 frequency weighting (exact analog H, docs/analysis.md).
 
     WeightingFilter(kind, fs): kind "Wk" or "Wd", fs the sample rate [Hz] (>= 10 Hz).
     process(x_block) -> y_block: acceleration [m/s^2] in, weighted acceleration [m/s^2]
@@ -339,22 +231,20 @@ class WeightingFilter:
 
     Attributes:
       delay_s / delay_samples: pure delay of the output beyond the analog weighting's own
-        phase (0 where the Nyquist frequency is far above 80 Hz; see module docstring).
+        phase (0 where the Nyquist frequency is far above 80 Hz; docs/analysis.md).
         The weighting's own phase is realised exactly: y(t) = (h_iso * x)(t - delay_s).
       taps: the FIR (read-only), P: partition size, settling_time_s: time after which the
         impulse response stays below 1e-4 of its peak (start transient of a record).
       accuracy: max complex relative error of the realised response vs H over
         0.5 Hz .. min(80 Hz, 0.4 fs), delay removed (<= 2e-4).
 
-    Cost (measured, one stream, numpy 2.4, per second of signal): 1 kHz: 0.4 ms in blocks
-    of 100 samples, 1.0 ms in blocks of 10, 9 ms sample by sample (per-call overhead);
-    2 kHz: 1.2 / 2.8 / 14 ms. Building the taps takes < 30 ms (cached per kind and fs).
+    Cost per sample O(P + L/P) (bench/); taps cached per kind and fs.
     Memory: a few hundred kB.
     """
 
     def __init__(self, kind: str, fs: float):
-        self.kind = _check_kind(kind)
-        self.fs = _check_fs(fs, _MIN_FS)
+        self.kind = check_kind(kind)
+        self.fs = check_fs(fs, _MIN_FS)
         taps, delay, err = _design(self.kind, self.fs)
         self.taps = taps
         self.delay_samples = int(delay)
@@ -403,7 +293,7 @@ class WeightingFilter:
 
     def process(self, x_block) -> np.ndarray:
         """Weight the next samples of the stream; returns as many output samples."""
-        x = _as_1d("x_block", x_block)
+        x = as_1d("x_block", x_block)
         n = len(x)
         if n == 0:
             return np.zeros(0)
@@ -441,8 +331,8 @@ def weight(x, fs: float, kind: str = "Wk", axis: int = -1) -> np.ndarray:
     is taken to start from rest, as in `WeightingFilter`. Equals WeightingFilter(kind,
     fs).process(x) advanced by its delay_samples, to its accuracy (2e-4).
     """
-    kind = _check_kind(kind)
-    fs = _check_fs(fs, _MIN_FS)
+    kind = check_kind(kind)
+    fs = check_fs(fs, _MIN_FS)
     x = np.asarray(x, dtype=float)
     if x.ndim == 0:
         raise ValueError("x must be an array of samples, got a scalar")
@@ -459,218 +349,3 @@ def weight(x, fs: float, kind: str = "Wk", axis: int = -1) -> np.ndarray:
         spec = scipy.fft.rfft(x, nfft, axis=axis) * hb.reshape(shape)
         y = scipy.fft.irfft(spec, nfft, axis=axis)
     return np.take(y, np.arange(n), axis=axis)
-
-
-# ------------------------------------------------------------------------ metrics
-class ComfortMetrics:
-    """ISO 2631-1 clause 6 metrics of a weighted-acceleration stream a_w(t) [m/s^2].
-
-    ComfortMetrics(fs, tau_s=1.0, running="linear", history_rate_hz=10.0); feed it with
-    update(aw_block) (any block sizes; results do not depend on the cut).
-
-    - aw: overall weighted r.m.s. since reset [m/s^2] (Eq. 1).
-    - running r.m.s. with integration time tau (Eq. 4, "linear": the mean square over the
-      last round(tau fs) samples; or "exponential", ISO 8041 / Eq. 5: mean square through
-      the first-order lag m[n] = a m[n-1] + (1 - a) a_w[n]^2, a = exp(-1/(tau fs)), unit
-      DC gain). Before a full tau has elapsed the linear window is zero-padded.
-    - mtvv: maximum of the running r.m.s. [m/s^2] (Eq. 6), only counted once a full tau
-      has elapsed (NaN before).
-    - vdv: (sum a_w^4 / fs)^(1/4), the discrete integral of Eq. 8 [m/s^1.75].
-    - peak = max |a_w| [m/s^2]; crest_factor = peak / aw (NaN while aw == 0).
-    - duration_s, samples; running_rms (latest value); running_rms_history() for plots.
-    A NaN/inf sample makes aw, vdv, peak NaN until reset() (the caller's problem).
-    """
-
-    RUNNING_MODES = ("linear", "exponential")
-
-    def __init__(
-        self,
-        fs: float,
-        tau_s: float = 1.0,
-        running: str = "linear",
-        history_rate_hz: float | None = 10.0,
-    ):
-        self.fs = _check_fs(fs)
-        self.tau_s = _check_positive("tau_s", tau_s, "s")
-        if running not in self.RUNNING_MODES:
-            raise ValueError(
-                f"running must be one of {', '.join(self.RUNNING_MODES)}, got {running!r}"
-            )
-        self.running = running
-        self._m = max(1, int(round(self.tau_s * self.fs)))  # samples in tau
-        self._alpha = math.exp(-1.0 / (self.tau_s * self.fs))
-        if history_rate_hz is None:
-            self._step = 0
-        else:
-            rate = _check_positive("history_rate_hz", history_rate_hz, "Hz")
-            self._step = max(1, int(round(self.fs / rate)))
-        self.reset()
-
-    def reset(self) -> None:
-        self.samples = 0
-        self._sum2 = 0.0
-        self._sum4 = 0.0
-        self._peak = 0.0
-        self._mtvv_ms = -np.inf
-        self._win = np.zeros(self._m)  # last m squares (linear)
-        self._ms = 0.0  # running mean square (latest)
-        self._hist_t: list[np.ndarray] = []
-        self._hist_v: list[np.ndarray] = []
-
-    def update(self, aw_block) -> np.ndarray:
-        """Add weighted-acceleration samples [m/s^2]; returns their running r.m.s."""
-        a = _as_1d("aw_block", aw_block)
-        n = len(a)
-        if n == 0:
-            return np.zeros(0)
-        with np.errstate(invalid="ignore", over="ignore"):
-            sq = a * a
-            self._sum2 += float(np.sum(sq))
-            self._sum4 += float(np.sum(sq * sq))
-            self._peak = float(np.maximum(self._peak, np.max(np.abs(a))))
-            if self.running == "linear":
-                ext = np.concatenate([self._win, sq])
-                c = np.concatenate([[0.0], np.cumsum(ext)])
-                m = self._m
-                ms = (c[m + 1 :] - c[1 : n + 1]) / m  # window ending at each new sample
-                self._win = ext[len(ext) - m :]
-            else:
-                al = self._alpha
-                ms, _ = scipy.signal.lfilter([1.0 - al], [1.0, -al], sq, zi=[al * self._ms])
-            ms = np.maximum(ms, 0.0)  # (cumsum differences can round below zero)
-            self._ms = float(ms[-1])
-            g = self.samples + np.arange(n)  # global sample indices
-            full = g >= self._m - 1
-            if np.any(full):
-                self._mtvv_ms = float(np.maximum(self._mtvv_ms, np.max(ms[full])))
-            rms = np.sqrt(ms)
-            if self._step:
-                keep = (g + 1) % self._step == 0
-                if np.any(keep):
-                    self._hist_t.append((g[keep] + 1) / self.fs)
-                    self._hist_v.append(rms[keep])
-        self.samples += n
-        return rms
-
-    @property
-    def aw(self) -> float:
-        """Overall weighted r.m.s. acceleration since reset [m/s^2] (0 before any sample)."""
-        return math.sqrt(self._sum2 / self.samples) if self.samples else 0.0
-
-    @property
-    def vdv(self) -> float:
-        """Vibration dose value (integral a_w^4 dt)^(1/4) [m/s^1.75]."""
-        return (self._sum4 / self.fs) ** 0.25
-
-    @property
-    def mtvv(self) -> float:
-        """Maximum transient vibration value [m/s^2]; NaN until a full tau has elapsed."""
-        return math.sqrt(self._mtvv_ms) if self._mtvv_ms >= 0 else float("nan")
-
-    @property
-    def peak(self) -> float:
-        """max |a_w| [m/s^2]."""
-        return self._peak
-
-    @property
-    def crest_factor(self) -> float:
-        """peak / aw [-]; NaN while aw is 0."""
-        aw = self.aw
-        return self._peak / aw if aw > 0 else float("nan")
-
-    @property
-    def running_rms(self) -> float:
-        """Latest running r.m.s. [m/s^2]."""
-        return math.sqrt(self._ms)
-
-    @property
-    def duration_s(self) -> float:
-        return self.samples / self.fs
-
-    def running_rms_history(self) -> tuple[np.ndarray, np.ndarray]:
-        """(t [s] since reset, running r.m.s. [m/s^2]), decimated to history_rate_hz."""
-        if not self._hist_t:
-            return np.zeros(0), np.zeros(0)
-        return np.concatenate(self._hist_t), np.concatenate(self._hist_v)
-
-    def as_dict(self) -> dict:
-        return {
-            "aw": self.aw,
-            "vdv": self.vdv,
-            "mtvv": self.mtvv,
-            "crest_factor": self.crest_factor,
-            "peak": self.peak,
-            "duration_s": self.duration_s,
-            "samples": self.samples,
-        }
-
-
-def metrics_of_record(
-    x,
-    fs: float,
-    kind: str | None = "Wk",
-    tau_s: float = 1.0,
-    running: str = "linear",
-    remove_mean: bool = True,
-) -> dict:
-    """{aw, vdv, mtvv, crest_factor} of a whole acceleration record x [m/s^2] at fs [Hz].
-
-    The record's mean (gravity, REP 145) is removed first unless remove_mean=False, then
-    it is weighted offline with `weight` (kind "Wk"/"Wd"; None: x is already weighted).
-    mtvv is NaN for a record shorter than tau_s.
-    """
-    x = _as_1d("x", x)
-    fs = _check_fs(fs)
-    if remove_mean and len(x):
-        x = x - np.mean(x)
-    aw = x if kind is None else weight(x, fs, kind)
-    m = ComfortMetrics(fs, tau_s, running, history_rate_hz=None)
-    m.update(aw)
-    return {"aw": m.aw, "vdv": m.vdv, "mtvv": m.mtvv, "crest_factor": m.crest_factor}
-
-
-def seat_value(aw_seat: float, aw_floor: float) -> float:
-    """SEAT = aw(seat) / aw(platform), ISO 10326-1 (both weighted alike) [-].
-
-    NaN when aw_floor is 0 (no floor vibration yet); ValueError for negative or
-    non-finite values.
-    """
-    vals = []
-    for name, v in (("aw_seat", aw_seat), ("aw_floor", aw_floor)):
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-            raise ValueError(f"{name} must be a number [m/s^2], got {v!r}")
-        v = float(v)
-        if not (math.isfinite(v) and v >= 0):
-            raise ValueError(f"{name} must be a finite r.m.s. >= 0 [m/s^2], got {v}")
-        vals.append(v)
-    return vals[0] / vals[1] if vals[1] > 0 else float("nan")
-
-
-def seat_value_from_spectra(f, G_ff, H, kind: str = "Wk") -> float:
-    """SEAT from spectra: sqrt( int G_ff |H|^2 W^2 df / int G_ff W^2 df ) [-].
-
-    f: frequencies [Hz] (increasing), G_ff: floor acceleration PSD [(m/s^2)^2/Hz],
-    H: seat transmissibility (complex or magnitude) at f, kind: weighting W (exact |H_w|).
-    Trapezoidal integration over the given grid. NaN if the weighted floor power is 0.
-    """
-    kind = _check_kind(kind)
-    f = _as_1d("f", f)
-    G = _as_1d("G_ff", G_ff)
-    T = np.abs(np.atleast_1d(np.asarray(H)))
-    if not (len(f) == len(G) == len(T)) or T.ndim != 1:
-        raise ValueError(
-            f"f, G_ff and H must be 1-D of one length, got {len(f)}, {len(G)}, {T.shape}"
-        )
-    if len(f) < 2:
-        raise ValueError("need at least two frequencies to integrate")
-    if not np.all(np.isfinite(f)) or np.any(np.diff(f) <= 0) or f[0] < 0:
-        raise ValueError("f must be finite, non-negative and strictly increasing")
-    if not np.all(np.isfinite(G)) or np.any(G < 0):
-        raise ValueError("G_ff must be a finite PSD >= 0")
-    if not np.all(np.isfinite(T)):
-        raise ValueError("H must be finite")
-    w2 = weighting_factor(kind, f) ** 2
-    den = np.trapezoid(G * w2, f)
-    if den <= 0:
-        return float("nan")
-    return float(np.sqrt(np.trapezoid(G * T**2 * w2, f) / den))
