@@ -1,66 +1,10 @@
 """`analyzer` node: streaming transmissibility and ISO 2631-1 metrics of a seat.
 
-Thin ROS shell over seat_analysis.analysis.SeatAnalysis (the same pipeline analyze_bag
-runs): subscription callbacks only push (header stamp, acceleration) samples into it, timers
-fold them in and publish its results. No signal processing happens here.
-
-Topics (relative to the node namespace, default /seat):
-  in   floor_topic (floor/imu), seat_topic (cushion/imu)
-                 sensor_msgs/Imu (linear_acceleration.<axis>) or geometry_msgs/AccelStamped
-                 (accel.linear.<axis>), header stamp = sample time; sensor-data QoS (best
-                 effort, volatile, keep last qos_depth: a simulator tick of up to 1000
-                 samples, or a 2 kHz sensor's 2.5 s, fits while a result is computed)
-  in   excitation_topic (excitation/frequency, "" = off) std_msgs/Float64 [Hz]: the
-                 simulator's instantaneous excitation frequency, a hint for method "auto"
-  out  transmissibility          std_msgs/Float64MultiArray, dim[0] "quantity" (4 rows:
-                 frequency_hz, magnitude, phase_rad, coherence; stride 4 K), dim[1] "bin"
-                 (K bins in (0, spectrum_max_hz]; stride K), data row-major
-  out  transmissibility/peak, transmissibility/resonance_frequency [Hz],
-       seat_value (SEAT, ISO 10326-1)   std_msgs/Float64, only once finite (never NaN)
-  out  /diagnostics  diagnostic_msgs/DiagnosticArray, status "seat_analysis: analyzer" every
-                 diagnostics_period_s: every metric, the report table and every aligner
-                 counter as KeyValue (NaN as "n/a"). Level OK; WARN (low coherence at the
-                 peak, peak above peak_tr_limit); ERROR (input unusable: a stream silent from
-                 the start while the other flows, no excitation, no resonance in the band, a
-                 configuration the detected rate cannot support); STALE (a stream delivered
-                 nothing new for stale_timeout_s of node-clock time).
-
-Service: ~/reset (/seat/analyzer/reset, std_srvs/Trigger) clears averages, data and counters.
-
-Executor: single-threaded (run_node's rclpy.spin), so callbacks never overlap and the
-SeatAnalysis needs no lock; an input callback costs one push_sample (a few list appends).
-
-Timing (all on the node clock, so use_sim_time works; stamps are data stamps only):
-  processing timer, process_rate_hz (50): folds the pending samples into the averages (the
-      aligner, estimator and weighting filters run here, cheap at this rate) and, when a new
-      Welch segment has completed, publishes an update at once: the latency from the last
-      sample of a segment to the update is one processing period plus the result time.
-  update timer, update_rate_hz (2): processes and publishes the current results.
-  idle timer, on the steady clock (a replay's /clock stops with its input): a live stream
-      has no end, so the aligner holds back its newest ~2 samples until later ones arrive.
-      Once both inputs have been silent for idle_flush_s (1) of steady time, the node
-      publishes the result of a copy of the analysis flushed as at the end of a record
-      (SeatAnalysis.process(final=True)): after a recording ends or a replay finishes, the
-      live result equals the offline analysis of the same samples. The analysis itself is
-      not flushed, so input that resumes continues the same segment. Skipped on a tick that
-      comes late after an executor stall (received messages may still be queued). Counted
-      in idle_flushes; a /diagnostics status goes out with it.
-  diagnostics timer, diagnostics_period_s (1).
-With use_sim_time the node clock stops when /clock stops, and so do these timers: a stopped
-clock is paused time, not stale input (a clock that moves on while the input is silent does
-give STALE).
-
-Parameters: every analysis.ANALYSIS_SETTINGS entry (same names, units, ranges) plus
-NODE_SETTINGS below. Changes are validated as a whole first (refused with the reason; the
-node goes on as before) and applied after:
-  spectral settings (resolution_hz, window, overlap, averaging, forgetting_time_s, method):
-      SeatAnalysis.configure restarts the averaging cleanly (segments back to 0);
-      rate/DC/gap/latency/weighting settings restart the whole pipeline; band, limits and
-      report settings apply to the next result;
-  floor_topic, seat_topic, message_type, axis: re-subscribe and start from scratch (a new
-      SeatAnalysis with the current settings: other data, other averages);
-  excitation_topic: re-subscribe that topic only;  qos_depth: re-subscribe the inputs (no
-      reset: same data);  rates and periods: the timers are recreated.
+Thin ROS shell over analysis.SeatAnalysis (the pipeline analyze_bag runs): subscription
+callbacks only push (header stamp, acceleration) samples, timers fold them in and publish
+the results; every metric of the metric registry reaches /diagnostics. Topics, parameters,
+timing and the idle flush: docs/interfaces.md and docs/analysis.md (The analyzer node).
+Single-threaded executor: callbacks never overlap, so the analysis needs no lock.
 """
 
 from __future__ import annotations
@@ -68,7 +12,6 @@ from __future__ import annotations
 import copy
 import gc
 import math
-import numbers
 import sys
 import time
 from collections.abc import Callable
@@ -93,7 +36,6 @@ from seat_common.ros import (
     stage_parameters,
     watch_parameters,
 )
-from seat_common.settings import SettingSpec, check_setting
 from seat_common.topics import (
     DEFAULT_NAMESPACE,
     PEAK_TOPIC,
@@ -102,125 +44,21 @@ from seat_common.topics import (
     TRANSMISSIBILITY_TOPIC,
 )
 
-from .analysis import ANALYSIS_SETTINGS, AnalysisResult, SeatAnalysis, check_settings
-from .ingest import STREAMS, flat_counters
+from .analysis import AnalysisResult, SeatAnalysis, analysis_settings, check_settings
+from .diagnostics import fmt, result_values
+from .ingest import STREAMS
+from .node_settings import NODE_SETTINGS, check_node_settings
 
 NODE_NAME = "analyzer"
 STATUS_NAME = "seat_analysis: analyzer"
 ROWS = ("frequency_hz", "magnitude", "phase_rad", "coherence")
 
-MESSAGE_TYPES = {
+MESSAGE_TYPES = {  # message_type -> (type, field holding the acceleration vector)
     "imu": (Imu, "linear_acceleration"),
     "accel_stamped": (AccelStamped, "accel.linear"),
 }
 
-NODE_SETTINGS: dict[str, SettingSpec] = {
-    s.name: s
-    for s in (
-        SettingSpec(
-            "floor_topic",
-            "floor/imu",
-            "-",
-            "floor (input) acceleration topic; relative names resolve in the node namespace",
-        ),
-        SettingSpec(
-            "seat_topic", "cushion/imu", "-", "seat-surface (cushion, output) acceleration topic"
-        ),
-        SettingSpec(
-            "message_type",
-            "imu",
-            "-",
-            "type of both acceleration topics: imu "
-            "(sensor_msgs/Imu linear_acceleration) or accel_stamped "
-            "(geometry_msgs/AccelStamped accel.linear)",
-            choices=tuple(MESSAGE_TYPES),
-        ),
-        SettingSpec(
-            "axis",
-            "z",
-            "-",
-            "acceleration axis analysed (REP 145: z is vertical, "
-            "gravity is removed by the analysis)",
-            choices=("x", "y", "z"),
-        ),
-        SettingSpec(
-            "excitation_topic",
-            "excitation/frequency",
-            "-",
-            "std_msgs/Float64 "
-            "instantaneous excitation frequency, a hint for method auto "
-            "(empty = not subscribed)",
-        ),
-        SettingSpec(
-            "qos_depth",
-            5000,
-            "-",
-            "keep-last depth of the sensor-data input "
-            "subscriptions (must hold a publisher's batch)",
-            10,
-            100000,
-        ),
-        SettingSpec(
-            "update_rate_hz",
-            2.0,
-            "Hz",
-            "rate of the published results (an update "
-            "is also published as soon as a new Welch segment completes)",
-            0.1,
-            50.0,
-        ),
-        SettingSpec(
-            "process_rate_hz",
-            50.0,
-            "Hz",
-            "rate at which received samples are "
-            "folded into the averages; sets the latency of the update after a "
-            "completed segment",
-            1.0,
-            200.0,
-        ),
-        SettingSpec(
-            "stale_timeout_s",
-            2.0,
-            "s",
-            "diagnostics turn STALE when a stream delivers nothing new for this long (node clock)",
-            0.1,
-            3600.0,
-        ),
-        SettingSpec(
-            "idle_flush_s",
-            1.0,
-            "s",
-            "when both inputs deliver nothing new for "
-            "this long (steady wall time), the result is published once more with the "
-            "samples still held back for alignment, so it covers the whole record as "
-            "analyze_bag's does (0 = never)",
-            0.0,
-            3600.0,
-        ),
-        SettingSpec(
-            "publish_diagnostics", True, "-", "publish the status and every metric on /diagnostics"
-        ),
-        SettingSpec(
-            "diagnostics_period_s", 1.0, "s", "period of the /diagnostics status", 0.1, 60.0
-        ),
-    )
-}
 _RESUBSCRIBE_RESET = {"floor_topic", "seat_topic", "message_type", "axis"}
-_ALL_SPECS = {**ANALYSIS_SETTINGS, **NODE_SETTINGS}
-
-
-def _fmt(value) -> str:
-    """A diagnostics value: NaN/None as n/a, floats to 6 significant digits."""
-    if value is None:
-        return "n/a"
-    if isinstance(value, bool | np.bool_):
-        return str(bool(value)).lower()
-    if isinstance(value, numbers.Integral):
-        return str(int(value))
-    if isinstance(value, numbers.Real):
-        return f"{float(value):.6g}" if math.isfinite(value) else "n/a"
-    return str(value)
 
 
 def transmissibility_message(res: AnalysisResult) -> Float64MultiArray | None:
@@ -239,21 +77,13 @@ def transmissibility_message(res: AnalysisResult) -> Float64MultiArray | None:
     return msg
 
 
-def _check_node_settings(values: dict) -> None:
-    for name in NODE_SETTINGS:
-        check_setting(name, values[name], NODE_SETTINGS)
-    if values["floor_topic"] == values["seat_topic"]:
-        raise ValueError(f"floor_topic and seat_topic must differ (both {values['floor_topic']!r})")
-    for name in ("floor_topic", "seat_topic"):
-        if not values[name]:
-            raise ValueError(f"{name} must not be empty")
-
-
 class AnalyzerNode(Node):
     def __init__(self, **kwargs) -> None:
         kwargs.setdefault("namespace", DEFAULT_NAMESPACE)
         super().__init__(NODE_NAME, **kwargs)
-        self._double_params, values = declare_settings(self, _ALL_SPECS)
+        self._analysis_specs = analysis_settings()
+        specs = {**self._analysis_specs, **NODE_SETTINGS}
+        self._double_params, values = declare_settings(self, specs)
         settings, node_values = self._validate(values)
         self._values_now = {**settings, **node_values}
         self._staged: dict | None = None
@@ -299,9 +129,9 @@ class AnalyzerNode(Node):
     # ------------------------------------------------------------------ parameters
     def _validate(self, values: dict) -> tuple[dict, dict]:
         """(analysis settings, node settings) of a complete set of values; ValueError."""
-        settings = check_settings({k: values[k] for k in ANALYSIS_SETTINGS})
+        settings = check_settings({k: values[k] for k in self._analysis_specs})
         node_values = {k: values[k] for k in NODE_SETTINGS}
-        _check_node_settings(node_values)
+        check_node_settings(node_values)
         for name in ("floor_topic", "seat_topic", "excitation_topic"):
             if node_values[name]:
                 try:
@@ -340,10 +170,10 @@ class AnalyzerNode(Node):
         if not changed:
             return
         self._values_now = new
-        analysis_changed = {k: new[k] for k in changed if k in ANALYSIS_SETTINGS}
+        analysis_changed = {k: new[k] for k in changed if k in self._analysis_specs}
         note = ""
         if changed & _RESUBSCRIBE_RESET:
-            self._analysis = SeatAnalysis({k: new[k] for k in ANALYSIS_SETTINGS})
+            self._analysis = SeatAnalysis({k: new[k] for k in self._analysis_specs})
             self._subscribe_inputs()
             self._after_reset()
             note = " (re-subscribed, analysis restarted)"
@@ -612,37 +442,7 @@ class AnalyzerNode(Node):
     def diagnostic_values(self, res: AnalysisResult, ages: dict) -> dict:
         """Every metric, report entry and aligner counter (the /diagnostics KeyValues)."""
         v = self._values_now
-        values = {
-            "resonance_frequency_hz": res.resonance_frequency_hz,
-            "peak_transmissibility": res.peak_transmissibility,
-            "damping_ratio": res.damping_ratio,
-            "seat_value": res.seat_value,
-            "coherence_at_peak": res.coherence_at_peak,
-            "low_coherence_bins": res.low_coherence_bins,
-            "peak_at_band_edge": res.peak_at_band_edge or "none",
-        }
-        for stream in ("floor", "seat"):
-            for key, x in getattr(res, stream).as_dict().items():
-                values[f"{stream}_{key}"] = x
-        values.update(
-            {
-                "method": res.method or "n/a",
-                "excitation": res.excitation or "n/a",
-                "segments": res.segments,
-                "duration_s": res.duration_s,
-                "sample_rate_hz": res.sample_rate_hz,
-                "bins": 0 if res.spectrum is None else len(res.spectrum_arrays()["frequency_hz"]),
-            }
-        )
-        for row in res.report:
-            f = f"{row['frequency_hz']:g}"
-            values[f"tr_at_{f}_hz"] = row["transmissibility"]
-            values[f"phase_at_{f}_hz_rad"] = row["phase_rad"]
-            values[f"coherence_at_{f}_hz"] = row["coherence"]
-            values[f"low_coherence_at_{f}_hz"] = row["low_coherence"]
-        for key, x in flat_counters(self._analysis.counters).items():  # now, not cached
-            # the aligner's continuous pieces, not to be confused with Welch `segments`
-            values["aligned_segments" if key == "segments" else key] = x
+        values = result_values(res, self._analysis.counters)  # counters now, not cached
         values.update(
             {
                 "floor_topic": self._topic("floor"),
@@ -664,7 +464,7 @@ class AnalyzerNode(Node):
                 "error": self._error or "none",
             }
         )
-        return {k: _fmt(x) for k, x in values.items()}
+        return {k: fmt(x) for k, x in values.items()}
 
     def _on_diagnostics(self) -> None:
         if not self._values_now["publish_diagnostics"]:

@@ -12,9 +12,9 @@ If the bag has the simulator's ``/seat/excitation/frequency`` (std_msgs/Float64;
 with --excitation-topic, none with --excitation-topic ''), its values are the sweep/random hint
 of ``method=auto``.
 
-Analysis settings are ``analysis.ANALYSIS_SETTINGS`` (the analyzer node's parameters): the
+Analysis settings are ``analysis.analysis_settings()`` (the analyzer node's parameters): the
 flags below set the common ones, ``-p NAME=VALUE`` any of them; a flag and -p must not
-contradict each other.
+contradict each other. Every metric of the metric registry reaches the JSON and the summary.
 
 Outputs: a human summary on stdout (unless --quiet), and on request the JSON of INTERFACES.md
 (plus extras: coherence_at_peak, low_coherence_bins, method, excitation, segments, report,
@@ -45,7 +45,7 @@ from seat_common.cli import CliError, CliParser, StagedOutputs, run_staged
 from seat_common.jsonable import json_text
 from seat_common.settings import parse_overrides
 
-from . import analysis
+from . import analysis, metrics, status
 
 PROG = "analyze_bag"
 DEFAULT_FLOOR_TOPIC = topics.absolute(topics.FLOOR_TOPIC)
@@ -66,7 +66,7 @@ FLAG_SETTINGS = {
 
 
 def build_parser() -> argparse.ArgumentParser:
-    specs = analysis.ANALYSIS_SETTINGS
+    specs = analysis.analysis_settings()
     p = CliParser(
         prog=PROG,
         description="Seat transmissibility, resonance, damping, ISO 2631-1 "
@@ -97,7 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="std_msgs/Float64 excitation frequency used as the sweep hint "
         f"(default {DEFAULT_EXCITATION_TOPIC} if the bag has it; '' = none)",
     )
-    a = p.add_argument_group("analysis settings (analysis.ANALYSIS_SETTINGS)")
+    a = p.add_argument_group("analysis settings (analysis.analysis_settings())")
     a.add_argument(
         "--resolution",
         type=float,
@@ -162,7 +162,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _overrides(items: list[str]) -> dict:
     try:
-        return parse_overrides(items, analysis.ANALYSIS_SETTINGS, "analysis setting")
+        return parse_overrides(items, analysis.analysis_settings(), "analysis setting")
     except ValueError as exc:
         raise CliError(str(exc)) from None
 
@@ -262,7 +262,7 @@ def analyse(data: BagData, settings: dict) -> analysis.AnalysisResult:
             f"Hz), one spectral segment at resolution_hz "
             f"{settings['resolution_hz']:g} needs {need:g} s"
         )
-    if not res.floor.aw > analysis.MIN_FLOOR_AW:
+    if not res.floor.aw > status.MIN_FLOOR_AW:
         raise CliError(
             f"the floor acceleration on '{data.floor.topic}' ({data.floor.axis}) "
             "does not vary: no excitation to analyse"
@@ -308,37 +308,29 @@ def _fmt(value: float, spec: str = ".3f", unit: str = "") -> str:
 def summary_text(res: analysis.AnalysisResult, data: BagData, settings: dict, bag: str) -> str:
     c = res.counters
     interp = c.get("interpolated_samples", 0) if isinstance(c, dict) else 0
+    hint = f", hint from {data.excitation_topic}" if data.excitation_topic else ""
     lines = [
         f"{PROG}: {bag}: {data.floor.topic} -> {data.seat.topic} ({data.floor.axis} axis)",
         f"  samples        {res.samples} aligned ({res.duration_s:.6g} s at "
         f"{res.sample_rate_hz:g} Hz), {res.gaps} gaps, {res.rejected_samples} rejected, "
         f"{interp} interpolated",
-        f"  method         {res.method} (excitation {res.excitation}"
-        + (f", hint from {data.excitation_topic}" if data.excitation_topic else "")
-        + f"), {res.segments} segment{'s' if res.segments != 1 else ''}, resolution "
-        f"{settings['resolution_hz']:g} Hz",
+        f"  method         {res.method} (excitation {res.excitation}{hint}), {res.segments} "
+        f"segment{'s' if res.segments != 1 else ''}, resolution {settings['resolution_hz']:g} Hz",
         f"  resonance      {_fmt(res.resonance_frequency_hz, '.3f', ' Hz')} in "
         f"{settings['band_low_hz']:g}-{settings['band_high_hz']:g} Hz, coherence there "
         f"{_fmt(res.coherence_at_peak, '.3f')}",
         f"  peak TR        {_fmt(res.peak_transmissibility, '.4f')}",
         f"  damping ratio  {_fmt(res.damping_ratio, '.3f')}",
-        f"  SEAT           {_fmt(res.seat_value, '.4f')} ({settings['weighting']})",
-        f"  a_w floor      {_fmt(res.floor.aw, '.4f', ' m/s^2')} (VDV "
-        f"{_fmt(res.floor.vdv, '.3f', ' m/s^1.75')}, MTVV {_fmt(res.floor.mtvv, '.3f')})",
-        f"  a_w seat       {_fmt(res.seat.aw, '.4f', ' m/s^2')} (VDV "
-        f"{_fmt(res.seat.vdv, '.3f', ' m/s^1.75')}, MTVV {_fmt(res.seat.mtvv, '.3f')})",
+        f"  weighting      {settings['weighting']}",
+        *metrics.summary_lines(res),
         f"  low coherence  {res.low_coherence_bins} bins in the band below "
         f"{settings['coherence_threshold']:g}",
     ]
-    warnings = []
     if not math.isfinite(res.peak_transmissibility):
-        warnings.append("no resonance found in the search band")
-    elif not res.coherence_at_peak >= settings["coherence_threshold"]:
-        warnings.append(
-            f"coherence at the peak {res.coherence_at_peak:.2f} is below "
-            f"{settings['coherence_threshold']:g}"
-        )
-    lines.extend(f"  WARNING        {w}" for w in warnings)
+        found = ["no resonance found in the search band"]
+    else:
+        found = status.warnings(res, settings)
+    lines.extend(f"  WARNING        {w}" for w in found)
     return "\n".join(lines)
 
 

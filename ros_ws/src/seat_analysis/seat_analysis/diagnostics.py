@@ -1,0 +1,55 @@
+"""The analyzer's /diagnostics KeyValues of a result: transmissibility, every metric of the
+metric registry, the report table and the aligner counters (no ROS)."""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+
+from . import metrics
+from .ingest import flat_counters
+from .result import AnalysisResult
+
+
+def fmt(value) -> str:
+    """A diagnostics value: NaN/None as n/a, floats to 6 significant digits."""
+    if value is None:
+        return "n/a"
+    if isinstance(value, bool | np.bool_):
+        return str(bool(value)).lower()
+    if isinstance(value, numbers.Integral):
+        return str(int(value))
+    if isinstance(value, numbers.Real):
+        return f"{float(value):.6g}" if math.isfinite(value) else "n/a"
+    return str(value)
+
+
+def result_values(res: AnalysisResult, counters: dict) -> dict:
+    """Key -> value (unformatted) of a result and the aligner's current counters."""
+    values = {
+        "resonance_frequency_hz": res.resonance_frequency_hz,
+        "peak_transmissibility": res.peak_transmissibility,
+        "damping_ratio": res.damping_ratio,
+        "coherence_at_peak": res.coherence_at_peak,
+        "low_coherence_bins": res.low_coherence_bins,
+        "peak_at_band_edge": res.peak_at_band_edge or "none",
+        **metrics.diagnostic_values(res),
+        "method": res.method or "n/a",
+        "excitation": res.excitation or "n/a",
+        "segments": res.segments,
+        "duration_s": res.duration_s,
+        "sample_rate_hz": res.sample_rate_hz,
+        "bins": 0 if res.spectrum is None else len(res.spectrum_arrays()["frequency_hz"]),
+    }
+    for row in res.report:
+        f = f"{row['frequency_hz']:g}"
+        values[f"tr_at_{f}_hz"] = row["transmissibility"]
+        values[f"phase_at_{f}_hz_rad"] = row["phase_rad"]
+        values[f"coherence_at_{f}_hz"] = row["coherence"]
+        values[f"low_coherence_at_{f}_hz"] = row["low_coherence"]
+    for key, x in flat_counters(counters).items():
+        # the aligner's continuous pieces, not to be confused with Welch `segments`
+        values["aligned_segments" if key == "segments" else key] = x
+    return values
