@@ -191,7 +191,7 @@ class SeatAnalysis:
         res.seat = metrics.stream_values("seat", self._metrics["seat"], s)
         if self._estimator.samples >= self._estimator.nperseg:
             transmissibility.fill(res, self._estimator.result(), s, self._swept)
-        res.metrics = metrics.pair_values(res, s)
+        metrics.fill_pairs(res, s)
         return res
 
     def status(self, res: AnalysisResult) -> tuple[str, str]:

@@ -23,7 +23,7 @@ from .registry import (
 from .values import (
     StreamMetrics,
     diagnostic_values,
-    pair_values,
+    fill_pairs,
     place_in_json,
     stream_values,
     summary_lines,
@@ -42,7 +42,7 @@ __all__ = [
     "metrics",
     "of_stream",
     "pair_metrics",
-    "pair_values",
+    "fill_pairs",
     "place_in_json",
     "register",
     "settings",

@@ -40,9 +40,12 @@ def stream_values(stream: str, weighted, settings: Mapping) -> StreamMetrics:
     return StreamMetrics(stream, {m.name: m.compute(weighted, settings) for m in of_stream(stream)})
 
 
-def pair_values(result, settings: Mapping) -> dict:
-    """The pair metrics of a result (its stream metrics and transmissibility filled in)."""
-    return {m.name: m.compute(result, settings) for m in pair_metrics()}
+def fill_pairs(result, settings: Mapping) -> None:
+    """The pair metrics into ``result.metrics``, in registration order (a pair metric sees
+    the stream metrics, the transmissibility and the pair metrics registered before it)."""
+    result.metrics = {}
+    for m in pair_metrics():
+        result.metrics[m.name] = m.compute(result, settings)
 
 
 def _value_of(result, m, stream: str | None):
@@ -98,7 +101,7 @@ __all__ = [
     "STREAMS",
     "StreamMetrics",
     "diagnostic_values",
-    "pair_values",
+    "fill_pairs",
     "place_in_json",
     "stream_values",
     "summary_lines",
