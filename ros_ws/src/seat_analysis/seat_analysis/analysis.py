@@ -3,7 +3,7 @@
     samples (stamp, value) per stream
       -> ingest.StreamAligner      (stamp alignment, resampling, gaps, rejections, DC removal)
       -> spectral.TransmissibilityEstimator  (H1, H2, coherence; Welch or whole-record)
-      -> weighting.WeightingFilter + comfort.ComfortMetrics per stream
+      -> comfort.WeightedStreams (weighting.WeightingFilter + ComfortMetrics per stream)
       -> AnalysisResult (transmissibility.fill, then every metric of the metric registry)
 
 Settings: settings.analysis_settings() (the node's parameters, analyze_bag's -p).
@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from . import comfort, ingest, metrics, spectral, transmissibility, weighting
+from . import comfort, ingest, metrics, spectral, transmissibility
 from . import status as _status
 from .result import AnalysisResult
 from .settings import (
@@ -33,6 +33,7 @@ __all__ = [
     "AnalysisResult",
     "SeatAnalysis",
     "analysis_settings",
+    "aligner_for",
     "analyze_records",
     "check_settings",
     "default_settings",
@@ -40,6 +41,16 @@ __all__ = [
 ]
 
 _HINT_VALUES = 40  # excitation frequencies noted before the track becomes a hint
+
+
+def aligner_for(settings: dict) -> ingest.StreamAligner:
+    """The stream aligner of (validated) analysis settings."""
+    return ingest.StreamAligner(
+        rate_hz=settings["rate_hz"] or None,
+        max_interp_gap_s=settings["max_interp_gap_s"] or None,
+        dc_cutoff_hz=settings["dc_cutoff_hz"],
+        latency_s=settings["latency_s"],
+    )
 
 
 class SeatAnalysis:
@@ -66,16 +77,9 @@ class SeatAnalysis:
         return changed
 
     def _build_aligner(self) -> None:
-        s = self.settings
-        self._aligner = ingest.StreamAligner(
-            rate_hz=s["rate_hz"] or None,
-            max_interp_gap_s=s["max_interp_gap_s"] or None,
-            dc_cutoff_hz=s["dc_cutoff_hz"],
-            latency_s=s["latency_s"],
-        )
+        self._aligner = aligner_for(self.settings)
         self._estimator = None
-        self._filters = None
-        self._metrics = None
+        self._streams: comfort.WeightedStreams | None = None
         self._fs = None
         self._t_first = None
         self._t_last = None
@@ -107,13 +111,6 @@ class SeatAnalysis:
         if self._hint is not None:
             self._estimator.set_excitation_hint(self._hint)
 
-    def _start_streams(self, fs: float) -> None:
-        """The weighting filter and comfort metrics of each stream, once the rate is known."""
-        self._fs = fs
-        kind = self.settings["weighting"]
-        self._filters = {k: weighting.WeightingFilter(kind, fs) for k in ingest.STREAMS}
-        self._metrics = {k: comfort.ComfortMetrics(fs) for k in ingest.STREAMS}
-
     # ------------------------------------------------------------------ input
     def push(self, stream: str, stamps_s, values) -> None:
         self._aligner.push(stream, stamps_s, values)
@@ -144,16 +141,14 @@ class SeatAnalysis:
 
     def _fold(self, b: ingest.AlignedBlock) -> None:
         if self._fs is None:
-            self._start_streams(b.fs)
+            self._fs = b.fs
+            self._streams = comfort.WeightedStreams(self.settings["weighting"], b.fs)
         if self._estimator is None:
             self._build_estimator(b.fs)
         if b.starts_new_segment:
             self._estimator.break_continuity()
-            for f in self._filters.values():
-                f.reset()
         self._estimator.update(b.floor, b.seat)
-        self._metrics["floor"].update(self._filters["floor"].process(b.floor))
-        self._metrics["seat"].update(self._filters["seat"].process(b.seat))
+        self._streams.update(b)
         if self._t_first is None:
             self._t_first = b.t0_s
         self._t_last = b.t0_s + len(b) / b.fs
@@ -187,8 +182,8 @@ class SeatAnalysis:
             return res
         res.sample_rate_hz = self._fs
         res.duration_s = float(self._t_last - self._t_first)
-        res.floor = metrics.stream_values("floor", self._metrics["floor"], s)
-        res.seat = metrics.stream_values("seat", self._metrics["seat"], s)
+        res.floor = metrics.stream_values("floor", self._streams.metrics["floor"], s)
+        res.seat = metrics.stream_values("seat", self._streams.metrics["seat"], s)
         if self._estimator.samples >= self._estimator.nperseg:
             transmissibility.fill(res, self._estimator.result(), s, self._swept)
         metrics.fill_pairs(res, s)

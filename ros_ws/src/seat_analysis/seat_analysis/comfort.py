@@ -8,9 +8,23 @@ import math
 import numpy as np
 import scipy.signal
 
-from .weighting import as_1d, check_fs, check_kind, check_positive, weight, weighting_factor
+from .weighting import (
+    WeightingFilter,
+    as_1d,
+    check_fs,
+    check_kind,
+    check_positive,
+    weight,
+    weighting_factor,
+)
 
-__all__ = ["ComfortMetrics", "metrics_of_record", "seat_value", "seat_value_from_spectra"]
+__all__ = [
+    "ComfortMetrics",
+    "WeightedStreams",
+    "metrics_of_record",
+    "seat_value",
+    "seat_value_from_spectra",
+]
 
 
 class ComfortMetrics:
@@ -225,3 +239,24 @@ def seat_value_from_spectra(f, G_ff, H, kind: str = "Wk") -> float:
     if den <= 0:
         return float("nan")
     return float(np.sqrt(np.trapezoid(G * T**2 * w2, f) / den))
+
+
+class WeightedStreams:
+    """The floor and seat streams of aligned blocks, each through its WeightingFilter (restarted
+    at every segment start) into its ComfortMetrics (``metrics["floor"]``, ``["seat"]``)."""
+
+    STREAMS = ("floor", "seat")
+
+    def __init__(self, kind: str, fs: float, tau_s: float = 1.0, history_rate_hz=10.0):
+        self.filters = {k: WeightingFilter(kind, fs) for k in self.STREAMS}
+        self.metrics = {
+            k: ComfortMetrics(fs, tau_s, history_rate_hz=history_rate_hz) for k in self.STREAMS
+        }
+
+    def update(self, block) -> None:
+        """One ingest.AlignedBlock."""
+        if block.starts_new_segment:
+            for f in self.filters.values():
+                f.reset()
+        for k in self.STREAMS:
+            self.metrics[k].update(self.filters[k].process(getattr(block, k)))

@@ -16,8 +16,8 @@ Panels of :func:`analysis_figure`:
 
 The weighted histories are recomputed with the core's own pieces, exactly as
 ``analysis.SeatAnalysis`` does: ``ingest.StreamAligner`` (same rate, gap, DC and latency
-settings), one ``weighting.WeightingFilter`` per stream restarted at every segment and one
-``comfort.ComfortMetrics`` per stream, so the a_w / MTVV of the curves equal the result's.
+settings, ``analysis.aligner_for``) and ``comfort.WeightedStreams``, so the a_w / MTVV of
+the curves equal the result's.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import analysis, comfort, ingest, weighting
+from . import analysis, comfort
 
 __all__ = [
     "WeightedHistories",
@@ -74,42 +74,23 @@ def weighted_histories(
     """Weighted running r.m.s. histories of two raw records (stamps [s], as-recorded values)
     through the analysis' own aligner/weighting (see the module docstring)."""
     s = analysis.check_settings(settings or {})
-    al = ingest.StreamAligner(
-        rate_hz=s["rate_hz"] or None,
-        max_interp_gap_s=s["max_interp_gap_s"] or None,
-        dc_cutoff_hz=s["dc_cutoff_hz"],
-        latency_s=s["latency_s"],
-    )
+    al = analysis.aligner_for(s)
     al.push("floor", floor_stamps, floor_values)
     al.push("seat", seat_stamps, seat_values)
     blocks = al.flush()
     kind = s["weighting"]
     if not blocks:
         empty = np.zeros(0)
-        return WeightedHistories(
-            empty,
-            empty,
-            empty,
-            {"floor": math.nan, "seat": math.nan},
-            {"floor": math.nan, "seat": math.nan},
-            kind,
-            tau_s,
-        )
+        nan = {"floor": math.nan, "seat": math.nan}
+        return WeightedHistories(empty, empty, empty, nan, dict(nan), kind, tau_s)
     fs = blocks[0].fs
-    filters = {k: weighting.WeightingFilter(kind, fs) for k in ("floor", "seat")}
-    metrics = {
-        k: comfort.ComfortMetrics(fs, tau_s, history_rate_hz=history_rate_hz)
-        for k in ("floor", "seat")
-    }
+    streams = comfort.WeightedStreams(kind, fs, tau_s, history_rate_hz)
+    metrics = streams.metrics
     step = max(1, int(round(fs / history_rate_hz)))
     t0 = blocks[0].t0_s
     times, done = [], 0
     for b in blocks:
-        if b.starts_new_segment:
-            for f in filters.values():
-                f.reset()
-        metrics["floor"].update(filters["floor"].process(b.floor))
-        metrics["seat"].update(filters["seat"].process(b.seat))
+        streams.update(b)
         # ComfortMetrics keeps every step-th sample (global index g with (g+1) % step == 0)
         g = done + np.arange(len(b))
         keep = (g + 1) % step == 0

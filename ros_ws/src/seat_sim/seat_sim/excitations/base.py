@@ -47,6 +47,12 @@ def below_nyquist(name: str, freq_hz: float, fs: float, rate_name: str = "fs") -
         )
 
 
+def settings_below_nyquist(settings, fs: float, *names: str) -> None:
+    """ValueError naming the first of the frequency run settings `names` not below rate / 2."""
+    for name in names:
+        below_nyquist(name, settings[name], fs, "rate")
+
+
 def seed(value) -> int:
     """Seed for ``numpy.random.default_rng``: an int >= 0, or None for fresh entropy that is
     then kept, so ``reset()`` still replays the same stream."""

@@ -11,7 +11,7 @@ from scipy import signal
 from seat_common.validation import nonnegative_number as _nonnegative
 from seat_common.validation import positive_number as _positive
 
-from .base import below_nyquist, integer
+from .base import below_nyquist, integer, settings_below_nyquist
 from .common import F_END, F_START, RMS_MPS2, SEED
 from .noise import ShapedNoise, sos_noise_gain
 from .registry import register
@@ -74,7 +74,7 @@ class BandLimitedRandom(ShapedNoise):
                 f"excitation random: f_end ({high:g} Hz) must be above f_start ({low:g} Hz), "
                 "the band's lower edge"
             )
-        below_nyquist("f_end", high, fs, "rate")
+        settings_below_nyquist(settings, fs, "f_end")
         return {
             "f_low_hz": low,
             "f_high_hz": high,

@@ -10,7 +10,7 @@ from seat_common.validation import nonnegative_number as _nonnegative
 from seat_common.validation import positive_number as _positive
 
 from .adams import step5
-from .base import Excitation, below_nyquist, duration
+from .base import Excitation, below_nyquist, duration, settings_below_nyquist
 from .common import F_END, F_START, RMS_MPS2, SWEEP_DURATION
 from .registry import register
 
@@ -64,8 +64,7 @@ class RmsSweep(Excitation):
 
     @classmethod
     def arguments(cls, settings, fs):
-        for name in ("f_start", "f_end"):
-            below_nyquist(name, settings[name], fs, "rate")
+        settings_below_nyquist(settings, fs, "f_start", "f_end")
         return {
             "f_start_hz": settings["f_start"],
             "f_end_hz": settings["f_end"],

@@ -11,7 +11,7 @@ from seat_common.validation import nonnegative_number as _nonnegative
 from seat_common.validation import positive_number as _positive
 
 from .adams import step5_derivatives
-from .base import Excitation, below_nyquist
+from .base import Excitation, below_nyquist, settings_below_nyquist
 from .common import AMPLITUDE_MM
 from .registry import register
 
@@ -52,7 +52,7 @@ class SineDwell(Excitation):
 
     @classmethod
     def arguments(cls, settings, fs):
-        below_nyquist("frequency", settings["frequency"], fs, "rate")
+        settings_below_nyquist(settings, fs, "frequency")
         return {
             "frequency_hz": settings["frequency"],
             "amplitude_m": settings["amplitude_mm"] * 1e-3,

@@ -10,7 +10,7 @@ from seat_common.validation import positive_number as _positive
 from seat_common.validation import real_number as _real
 
 from .adams import adams_sweep_derivatives, adams_sweep_phase
-from .base import Excitation, below_nyquist
+from .base import Excitation, below_nyquist, settings_below_nyquist
 from .common import AMPLITUDE_MM, F_END, F_START, SWEEP_DURATION
 from .registry import register
 
@@ -70,8 +70,7 @@ class AdamsSweep(Excitation):
 
     @classmethod
     def arguments(cls, settings, fs):
-        for name in ("f_start", "f_end"):
-            below_nyquist(name, settings[name], fs, "rate")
+        settings_below_nyquist(settings, fs, "f_start", "f_end")
         return {
             "amplitude": settings["amplitude_mm"],
             "amplitude_unit_scale": 1e-3,
