@@ -65,15 +65,7 @@ FLAG_SETTINGS = {
 }
 
 
-def build_parser() -> argparse.ArgumentParser:
-    specs = analysis.analysis_settings()
-    p = CliParser(
-        prog=PROG,
-        description="Seat transmissibility, resonance, damping, ISO 2631-1 "
-        "weighted metrics and SEAT of a recorded rosbag2 bag (MCAP or sqlite3), with "
-        "the live analyzer's pipeline.",
-    )
-    p.add_argument("bag", metavar="BAG_DIR", help="rosbag2 bag directory (or .mcap/.db3 file)")
+def _add_topic_flags(p: argparse.ArgumentParser) -> None:
     t = p.add_argument_group("topics")
     t.add_argument(
         "--floor-topic",
@@ -97,6 +89,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="std_msgs/Float64 excitation frequency used as the sweep hint "
         f"(default {DEFAULT_EXCITATION_TOPIC} if the bag has it; '' = none)",
     )
+
+
+def _add_analysis_flags(p: argparse.ArgumentParser, specs: dict) -> None:
     a = p.add_argument_group("analysis settings (analysis.analysis_settings())")
     a.add_argument(
         "--resolution",
@@ -149,6 +144,18 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="NAME=VALUE",
         help=f"any analysis setting ({', '.join(specs)}); repeatable",
     )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = CliParser(
+        prog=PROG,
+        description="Seat transmissibility, resonance, damping, ISO 2631-1 "
+        "weighted metrics and SEAT of a recorded rosbag2 bag (MCAP or sqlite3), with "
+        "the live analyzer's pipeline.",
+    )
+    p.add_argument("bag", metavar="BAG_DIR", help="rosbag2 bag directory (or .mcap/.db3 file)")
+    _add_topic_flags(p)
+    _add_analysis_flags(p, analysis.analysis_settings())
     o = p.add_argument_group("output")
     o.add_argument("--json", metavar="FILE", help="write the JSON result here")
     o.add_argument("--plot", metavar="PNG", help="write the three-panel figure here")

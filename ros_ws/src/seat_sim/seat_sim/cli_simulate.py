@@ -243,6 +243,49 @@ def check_output(bag: str | None, overwrite: bool) -> None:
 # --------------------------------------------------------------------------- run
 
 
+_TOPICS = {
+    "floor": (topics.FLOOR_TOPIC, bag_io.IMU),
+    "cushion": (topics.CUSHION_TOPIC, bag_io.IMU),
+    "joints": (topics.JOINTS_TOPIC, bag_io.JOINT_STATE),
+    "frequency": (topics.FREQUENCY_TOPIC, bag_io.FLOAT64),
+}
+
+
+def _open_topics(bag: bag_io.BagWriter, seat, settings: dict) -> dict:
+    """The simulator node's topics in `bag` (key -> absolute name), the run in custom data."""
+    qos = bag_io.sensor_data_qos(simulation.HISTORY_DEPTH)
+    names = {}
+    for key, (topic, msgtype) in _TOPICS.items():
+        names[key] = topics.absolute(topic)
+        bag.add_topic(names[key], msgtype, qos)
+    bag.set_custom_data(
+        "seat_sim.simulate",
+        json.dumps({"settings": settings, "seat": seat.to_dict()}, sort_keys=True),
+    )
+    return names
+
+
+def _records(names: dict, settings: dict, stamps, result, freq, ticks) -> dict:
+    """topic -> records of one chunk (the frequency once per tick where it is defined)."""
+    pairs = np.column_stack
+    return {
+        names["floor"]: bag_io.imu_records(
+            stamps, result.floor_acceleration, settings["floor_frame_id"]
+        ),
+        names["cushion"]: bag_io.imu_records(
+            stamps, result.cushion_acceleration, settings["cushion_frame_id"]
+        ),
+        names["joints"]: bag_io.joint_state_records(
+            stamps,
+            topics.JOINT_NAMES,
+            pairs([result.suspension_deflection, result.cushion_deflection]),
+            pairs([result.suspension_velocity, result.cushion_velocity]),
+            pairs([result.suspension_force, result.cushion_force]),
+        ),
+        names["frequency"]: bag_io.float64_records(stamps[ticks], freq[ticks]),
+    }
+
+
 def run(
     seat,
     settings: dict,
@@ -254,25 +297,7 @@ def run(
     rate = settings["rate"]
     sim = model.make_simulator(seat, rate)
     stats = simulation.RunStatistics(rate, n_total)
-    names = {
-        key: topics.absolute(name)
-        for key, name in (
-            ("floor", topics.FLOOR_TOPIC),
-            ("cushion", topics.CUSHION_TOPIC),
-            ("joints", topics.JOINTS_TOPIC),
-            ("frequency", topics.FREQUENCY_TOPIC),
-        )
-    }
-    if bag is not None:
-        qos = bag_io.sensor_data_qos(simulation.HISTORY_DEPTH)
-        bag.add_topic(names["floor"], bag_io.IMU, qos)
-        bag.add_topic(names["cushion"], bag_io.IMU, qos)
-        bag.add_topic(names["joints"], bag_io.JOINT_STATE, qos)
-        bag.add_topic(names["frequency"], bag_io.FLOAT64, qos)
-        bag.set_custom_data(
-            "seat_sim.simulate",
-            json.dumps({"settings": settings, "seat": seat.to_dict()}, sort_keys=True),
-        )
+    names = None if bag is None else _open_topics(bag, seat, settings)
     per_tick = max(1, int(round(rate * settings["tick_period"])))
     chunk = max(per_tick, int(math.ceil(rate)))
     k = 0
@@ -290,25 +315,7 @@ def run(
             stamps = simulation.sample_stamps_ns(0, k, m, rate)
             ticks = np.arange(per_tick - 1 - k % per_tick, m, per_tick)
             ticks = ticks[np.isfinite(freq[ticks])]
-            pairs = np.column_stack
-            bag.write_interleaved(
-                {
-                    names["floor"]: bag_io.imu_records(
-                        stamps, result.floor_acceleration, settings["floor_frame_id"]
-                    ),
-                    names["cushion"]: bag_io.imu_records(
-                        stamps, result.cushion_acceleration, settings["cushion_frame_id"]
-                    ),
-                    names["joints"]: bag_io.joint_state_records(
-                        stamps,
-                        topics.JOINT_NAMES,
-                        pairs([result.suspension_deflection, result.cushion_deflection]),
-                        pairs([result.suspension_velocity, result.cushion_velocity]),
-                        pairs([result.suspension_force, result.cushion_force]),
-                    ),
-                    names["frequency"]: bag_io.float64_records(stamps[ticks], freq[ticks]),
-                }
-            )
+            bag.write_interleaved(_records(names, settings, stamps, result, freq, ticks))
         k += m
     summary = stats.summary()
     summary.update({"excitation": source.kind, "friction": seat.friction})

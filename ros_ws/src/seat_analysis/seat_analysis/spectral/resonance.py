@@ -86,6 +86,29 @@ def _quadratic_peak(f, mag, w):
     return float(fp), float(np.polyval(c, fp))
 
 
+def _recentred_fit(f, mag, w, fc: float, frac: float, fit_bins):
+    """The rational fit around fc, then once more around its peak; None if it fails."""
+    out = None
+    for _ in range(2):
+        if fit_bins is not None:
+            j = int(np.argmin(np.abs(f - fc)))
+            sel = slice(max(0, j - fit_bins), j + fit_bins + 1)
+            ff, mm, ww = f[sel], mag[sel], w[sel]
+        else:
+            s = np.abs(f - fc) <= frac * fc
+            ff, mm, ww = f[s], mag[s], w[s]
+        if ff.size < 5 or not np.any(ww > 0):
+            break
+        fit = _rational_peak(ff, mm, ww, fc)
+        if fit is None:
+            break
+        out = fit
+        if abs(fit[0] - fc) < 1e-6 * fc:
+            break
+        fc = fit[0]
+    return out
+
+
 def resonance(
     spectrum_or_f_mag,
     band=(0.5, 20.0),
@@ -122,25 +145,7 @@ def resonance(
     i = int(np.argmax(mag))
     if i == 0 or i == f.size - 1:
         return float(f[i]), float(mag[i])  # at the band edge: no interior peak
-    fc = float(f[i])
-    out = None
-    for _ in range(2):
-        if fit_bins is not None:
-            j = int(np.argmin(np.abs(f - fc)))
-            sel = slice(max(0, j - fit_bins), j + fit_bins + 1)
-            ff, mm, ww = f[sel], mag[sel], w[sel]
-        else:
-            s = np.abs(f - fc) <= frac * fc
-            ff, mm, ww = f[s], mag[s], w[s]
-        if ff.size < 5 or not np.any(ww > 0):
-            break
-        fit = _rational_peak(ff, mm, ww, fc)
-        if fit is None:
-            break
-        out = fit
-        if abs(fit[0] - fc) < 1e-6 * fc:
-            break
-        fc = fit[0]
+    out = _recentred_fit(f, mag, w, float(f[i]), frac, fit_bins)
     if out is None:
         s = np.abs(f - f[i]) <= 0.2 * f[i]
         if np.count_nonzero(s) >= 3:
