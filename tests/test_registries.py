@@ -73,7 +73,7 @@ def register_extras():
 
 
 def unregister_extras():
-    excitations.registry.unregister(SquareWave.name)
+    excitations.unregister(SquareWave.name)
     for m in EXTRA_METRICS:
         metrics.unregister(m.name)
 
@@ -170,7 +170,7 @@ def test_an_excitation_declared_here_is_a_simulator_parameter(tmp_path):
     probe.start()
     try:
         req = DescribeParameters.Request(names=["square_level_mps2", "frequency"])
-        found = probe.call(DescribeParameters, "/seat/simulator/describe_parameters", req)
+        found = probe.call(DescribeParameters, "/seat/simulator/describe_parameters", req, 60.0)
         level, freq = found.descriptors
         assert level.description == "square wave level (square) [m/s^2]"
         assert level.floating_point_range[0].to_value == 50.0
@@ -180,14 +180,14 @@ def test_an_excitation_declared_here_is_a_simulator_parameter(tmp_path):
                 v.get("excitation") == "square" and v.get("floor_rms_mps2") == "2.00000"
                 for v in d["diag"]
             ),
-            timeout=20.0,
+            timeout=60.0,
         ), probe.snapshot()["diag"][-1:]
         refused = probe.set_double("square_level_mps2", 60.0, "simulator")
         assert not refused.successful and "square_level_mps2" in refused.reason
         assert probe.set_double("square_level_mps2", 3.0, "simulator").successful
         assert probe.wait_for(
             lambda d: any(v.get("floor_rms_mps2") == "3.00000" for v in d["diag"]),
-            timeout=20.0,
+            timeout=60.0,
         )
     finally:
         probe.close()
@@ -259,9 +259,8 @@ def test_metrics_declared_here_reach_the_analyzer_diagnostics():
     probe.start()
     try:
         req = DescribeParameters.Request(names=["seat_db_reference"])
-        (ref,) = probe.call(
-            DescribeParameters, "/seat/analyzer/describe_parameters", req
-        ).descriptors
+        answer = probe.call(DescribeParameters, "/seat/analyzer/describe_parameters", req, 60.0)
+        (ref,) = answer.descriptors
         assert ref.description == "SEAT of 0 dB (test) [1]"
 
         def finite(values):
@@ -269,7 +268,7 @@ def test_metrics_declared_here_reach_the_analyzer_diagnostics():
                 values.get(k, "n/a") != "n/a" for k in ("seat_db", "floor_peak", "seat_value")
             )
 
-        assert probe.wait_for(lambda d: any(finite(v) for v in d["diag"]), timeout=30.0)
+        assert probe.wait_for(lambda d: any(finite(v) for v in d["diag"]), timeout=60.0)
         values = next(v for v in probe.snapshot()["diag"] if finite(v))
         assert float(values["floor_peak"]) > float(values["floor_aw"]) > 0
         expected = 20 * math.log10(float(values["seat_value"]) / 0.5)

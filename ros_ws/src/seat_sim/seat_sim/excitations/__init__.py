@@ -22,7 +22,15 @@ from .iso7096 import (
 )
 from .noise import ShapedNoise, sos_noise_gain
 from .random import BandLimitedRandom
-from .registry import build, kind_class, kinds, make_excitation, register, settings_table
+from .registry import (
+    build,
+    kind_class,
+    kinds,
+    make_excitation,
+    register,
+    settings_table,
+    unregister,
+)
 from .replay import ReplayExcitation, load_replay
 from .rms_sweep import RmsSweep
 from .sine import SineDwell
@@ -62,4 +70,5 @@ __all__ = [
     "sos_noise_gain",
     "step5",
     "step5_derivatives",
+    "unregister",
 ]
