@@ -101,6 +101,23 @@ def start_with_extras(module, *ros_args):
     return proc
 
 
+def diagnostics_probe(status_name):
+    """A probe node recording the KeyValues of one /diagnostics status name."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from node_processes import GraphProbe
+
+    probe = GraphProbe("probe_registries", "/seat", {"diag": []})
+
+    def on_diagnostics(msg):
+        for status in msg.status:
+            if status.name == status_name:
+                probe._add("diag", {kv.key: kv.value for kv in status.values})
+
+    probe.node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 10)
+    probe.start()
+    return probe
+
+
 # ---------------------------------------------------------------- excitation registry
 
 
@@ -143,8 +160,7 @@ def test_a_kind_must_agree_with_the_others_on_a_shared_setting(extras):
 
 @pytest.mark.ros
 def test_an_excitation_declared_here_is_a_simulator_parameter(tmp_path):
-    from diagnostic_msgs.msg import DiagnosticArray
-    from node_processes import GraphProbe, stop_node
+    from node_processes import stop_node
     from rcl_interfaces.srv import DescribeParameters
 
     sim = start_with_extras(
@@ -156,18 +172,7 @@ def test_an_excitation_declared_here_is_a_simulator_parameter(tmp_path):
         "-p",
         "rate:=200.0",
     )
-    probe = GraphProbe("probe_registries", "/seat", {"diag": []})
-    probe.node.create_subscription(
-        DiagnosticArray,
-        "/diagnostics",
-        lambda m: [
-            probe._add("diag", {kv.key: kv.value for kv in s.values})
-            for s in m.status
-            if s.name == "seat_sim: simulator"
-        ],
-        10,
-    )
-    probe.start()
+    probe = diagnostics_probe("seat_sim: simulator")
     try:
         req = DescribeParameters.Request(names=["square_level_mps2", "frequency"])
         found = probe.call(DescribeParameters, "/seat/simulator/describe_parameters", req, 60.0)
@@ -233,8 +238,7 @@ def test_a_metric_may_not_take_another_key():
 
 @pytest.mark.ros
 def test_metrics_declared_here_reach_the_analyzer_diagnostics():
-    from diagnostic_msgs.msg import DiagnosticArray
-    from node_processes import GraphProbe, start_node, stop_node
+    from node_processes import start_node, stop_node
     from rcl_interfaces.srv import DescribeParameters
 
     analyzer = start_with_extras("seat_analysis.analyzer_node", "-p", "seat_db_reference:=0.5")
@@ -245,18 +249,7 @@ def test_metrics_declared_here_reach_the_analyzer_diagnostics():
         "-p",
         "excitation:=random",
     )
-    probe = GraphProbe("probe_registries", "/seat", {"diag": []})
-    probe.node.create_subscription(
-        DiagnosticArray,
-        "/diagnostics",
-        lambda m: [
-            probe._add("diag", {kv.key: kv.value for kv in s.values})
-            for s in m.status
-            if s.name == "seat_analysis: analyzer"
-        ],
-        10,
-    )
-    probe.start()
+    probe = diagnostics_probe("seat_analysis: analyzer")
     try:
         req = DescribeParameters.Request(names=["seat_db_reference"])
         answer = probe.call(DescribeParameters, "/seat/analyzer/describe_parameters", req, 60.0)

@@ -12,17 +12,15 @@ import numpy as np
 
 from seat_common.settings import SettingSpec
 from seat_common.validation import positive_number as _positive
+from seat_common.validation import real_number as _real
 
 
 def duration(value, name: str = "duration_s") -> float:
     """A duration in s: > 0, finite or ``math.inf`` (endless)."""
-    if isinstance(value, bool):
-        raise ValueError(f"{name} must be a number, got {value!r}")
-    try:
-        out = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a number, got {value!r}") from None
-    if math.isnan(out) or out <= 0.0:
+    if isinstance(value, int | float) and not isinstance(value, bool) and value == math.inf:
+        return math.inf
+    out = _real(name, value)
+    if out <= 0.0:
         raise ValueError(f"{name} must be > 0 (or inf for endless), got {value!r}")
     return out
 
