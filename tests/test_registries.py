@@ -203,7 +203,7 @@ def test_an_excitation_declared_here_is_a_simulator_parameter(tmp_path):
 # ---------------------------------------------------------------- metric registry
 
 
-@pytest.mark.unit
+@pytest.mark.ros  # reads a bag
 def test_metrics_declared_here_reach_the_json_and_the_summary(tmp_path, capsys):
     plain, extra = tmp_path / "plain.json", tmp_path / "extra.json"
     assert cli_analyze_bag.main([str(BAG), "--json", str(plain), "--quiet"]) == 0
@@ -303,7 +303,7 @@ def test_excitation_errors_name_the_settings(settings, words, not_words):
     assert words in str(err.value) and not_words not in str(err.value)
 
 
-@pytest.mark.unit
+@pytest.mark.ros  # writes a bag, runs simulate
 def test_replay_errors_name_the_bag_and_topic(tmp_path):
     from seat_common import bag as bag_io
 
