@@ -33,7 +33,10 @@ T_TORCH = time.perf_counter() - T_IMPORT
 import numpy as np  # noqa: E402
 
 from seat_optimizer import pipeline as pl  # noqa: E402
-from seat_optimizer import problem as pb  # noqa: E402
+from seat_optimizer.executors import TrueModelEvaluator  # noqa: E402
+from seat_optimizer.problems.paper import PaperProblem  # noqa: E402
+from seat_optimizer.problems.seat_model import SeatObjectives  # noqa: E402
+from seat_optimizer.space import space_from_settings  # noqa: E402
 
 STAGES = (
     "baseline",
@@ -116,7 +119,7 @@ def main() -> int:
         "\n== 2. surrogate accuracy, mean +- sd over 10 training runs "
         "(physical units: TR [1], f [Hz])"
     )
-    space = pl.build_space(cfg_paper)
+    space = space_from_settings(cfg_paper)
     acc_rows = [("GA-BP, 30 samples (paper)", paper0["surrogate"])]
     for label, over in (
         ("GP Matern-3/2, 30 samples", {"surrogate": "gp", "samples": 30}),
@@ -229,12 +232,12 @@ def main() -> int:
     for friction in ("equivalent", "coulomb"):
         if friction == "coulomb" and args.skip_coulomb:
             continue
-        o = pb.SeatObjectives(friction=friction)
+        o = SeatObjectives(friction=friction)
         t0 = time.perf_counter()
         Fs = np.array([o.evaluate_one(x) for x in X])
         t_serial = time.perf_counter() - t0
         t0 = time.perf_counter()
-        with pb.TrueModelEvaluator(o, workers=2, parallel=True) as ev:
+        with TrueModelEvaluator(PaperProblem(o), workers=2, parallel=True) as ev:
             Fp = ev(X)
         t_pool = time.perf_counter() - t0
         same = np.array_equal(Fs, Fp)

@@ -1,21 +1,36 @@
 """seat_optimizer core (no ROS): design space, true-model objectives, GA-BP, GP, metrics,
-NSGA-II, decision rules, the pipeline's determinism, cancellation and refusals."""
+NSGA-II, decision rules, the settings table, the pipeline's determinism, cancellation and
+refusals. The stages one by one: test_optimizer_stages.py."""
 
 from __future__ import annotations
 
 import copy
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
 
 from seat_analysis import analysis
+from seat_optimizer import config, fronts, nsga, settings
 from seat_optimizer import pipeline as pl
-from seat_optimizer import problem as pb
-from seat_optimizer import surrogate as sg
+from seat_optimizer import space as space_
+from seat_optimizer.executors import TrueModelEvaluator
+from seat_optimizer.problems import seat_model as sm
+from seat_optimizer.problems.paper import PaperProblem
+from seat_optimizer.surrogates import gabp
+from seat_optimizer.surrogates import gp as gpm
+from seat_optimizer.surrogates import metrics as mt
 from seat_sim import excitations, model
 from seat_sim.params import SeatParams
+
+TABLES = json.loads(
+    (
+        Path(__file__).resolve().parents[1] / "ros_ws/src/seat_sim/config/paper_tables.json"
+    ).read_text()
+)  # a copy of ../shared/paper/tables.json
 
 SMALL = {
     "samples": 12,
@@ -49,7 +64,7 @@ def paper_run():
 
 
 def test_lhs_sampling_in_bounds_and_stratified():
-    space = pb.DesignSpace()
+    space = space_.DesignSpace()
     X = space.latin_hypercube(30, np.random.default_rng(3))
     assert X.shape == (30, 4)
     assert np.all(space.contains(X))
@@ -61,43 +76,43 @@ def test_lhs_sampling_in_bounds_and_stratified():
 
 def test_units_round_trip_and_seat():
     x = np.array([45.74, 4.83, 36.73, 1.16])
-    p = pb.seat_with(SeatParams(), x)
+    p = space_.seat_with(SeatParams(), x)
     assert (p.K1, p.C1, p.K2, p.C2) == pytest.approx((45740.0, 4830.0, 36730.0, 1160.0))
-    np.testing.assert_allclose(pb.design_of(p), x)
-    assert pb.design_dict(x)["C1_Ns_per_mm"] == 4.83
+    np.testing.assert_allclose(space_.design_of(p), x)
+    assert space_.design_dict(x)["C1_Ns_per_mm"] == 4.83
 
 
 @pytest.mark.parametrize("friction", ["none", "equivalent"])
 def test_exact_batch_equals_model_resonance(friction):
-    space = pb.DesignSpace()
+    space = space_.DesignSpace()
     X = space.latin_hypercube(60, np.random.default_rng(1))
-    obj = pb.SeatObjectives(friction=friction)
+    obj = sm.SeatObjectives(friction=friction)
     F = obj.evaluate_batch_exact(X)
     for x, f in zip(X, F):
-        f_r, tr = model.resonance(pb.seat_with(SeatParams(), x), 0.5, 20.0, friction)
+        f_r, tr = model.resonance(space_.seat_with(SeatParams(), x), 0.5, 20.0, friction)
         assert f[0] == pytest.approx(tr, rel=1e-9)
         assert f[1] == pytest.approx(f_r, abs=1e-6)
 
 
 def test_robust_objectives_are_worst_case_over_scenarios():
-    scen = pb.scenarios_from_lists([50.0, 100.0], [0.18, 0.25])
+    scen = sm.scenarios_from_lists([50.0, 100.0], [0.18, 0.25])
     assert len(scen) == 4
-    obj = pb.SeatObjectives(scenarios=scen)
+    obj = sm.SeatObjectives(scenarios=scen)
     x = np.array([40.0, 5.0, 30.0, 1.0])
-    each = np.array([pb.seat_objectives(obj.seat(x, s), "equivalent") for s in scen])
+    each = np.array([sm.seat_objectives(obj.seat(x, s), "equivalent") for s in scen])
     np.testing.assert_allclose(obj.evaluate_one(x), each.max(axis=0))
     np.testing.assert_allclose(
         obj.evaluate_batch_exact(x[None])[0], each.max(axis=0), rtol=1e-9, atol=1e-6
     )
     with pytest.raises(ValueError):  # above l1 + l2: SeatParams refuses it
-        pb.SeatObjectives(scenarios=pb.scenarios_from_lists([], [0.5]))
+        sm.SeatObjectives(scenarios=sm.scenarios_from_lists([], [0.5]))
 
 
 def test_coulomb_objectives_equal_seat_analysis_on_a_simulated_sweep():
-    sweep = pb.SweepSettings(rate_hz=100.0, duration_s=40.0, rms_mps2=2.0)
+    sweep = sm.SweepSettings(rate_hz=100.0, duration_s=40.0, rms_mps2=2.0)
     x = np.array([45.74, 4.83, 36.73, 1.16])
-    p = pb.seat_with(SeatParams(), x)
-    tr, f = pb.coulomb_objectives(p, 0.5, 20.0, sweep)
+    p = space_.seat_with(SeatParams(), x)
+    tr, f = sm.coulomb_objectives(p, 0.5, 20.0, sweep)
     # independently: the rig sweep through the coulomb model, read by analyze_records
     exc = excitations.RmsSweep(100.0, f_start_hz=0.5, f_end_hz=20.0, rms_mps2=2.0, duration_s=40.0)
     u, freq = exc.generate(4000)
@@ -108,30 +123,34 @@ def test_coulomb_objectives_equal_seat_analysis_on_a_simulated_sweep():
     )
     assert (tr, f) == (ref.peak_transmissibility, ref.resonance_frequency_hz)
     assert 1.0 < tr < 3.0 and 0.5 < f < 5.0
-    obj = pb.SeatObjectives(friction="coulomb", sweep=sweep)
+    obj = sm.SeatObjectives(friction="coulomb", sweep=sweep)
     np.testing.assert_array_equal(obj.evaluate_one(x), [tr, f])
 
 
 def test_coulomb_process_pool_equals_serial():
-    sweep = pb.SweepSettings(rate_hz=100.0, duration_s=20.0)
-    obj = pb.SeatObjectives(friction="coulomb", sweep=sweep)
+    sweep = sm.SweepSettings(rate_hz=100.0, duration_s=20.0)
+    obj = sm.SeatObjectives(friction="coulomb", sweep=sweep)
     X = np.array([[45.74, 4.83, 36.73, 1.16], [30.0, 10.0, 20.0, 2.0]])
-    with pb.TrueModelEvaluator(obj, workers=2) as ev:
+    with TrueModelEvaluator(PaperProblem(obj), workers=2) as ev:
         assert ev.uses_pool
         F = ev(X)
-        assert ev.count == 2
+        assert ev.count == 2 and ev.describe() == "process pool of 2"
     np.testing.assert_array_equal(F, np.array([obj.evaluate_one(x) for x in X]))
-    assert not pb.TrueModelEvaluator(pb.SeatObjectives(), workers=2).uses_pool
+    assert not TrueModelEvaluator(PaperProblem(sm.SeatObjectives()), workers=2).uses_pool
 
 
 def test_non_dominated_and_spread_subset():
     F = np.array([[1.0, 5.0], [2.0, 2.0], [3.0, 3.0], [5.0, 1.0], [2.0, 2.0], [1.0, 6.0]])
-    assert list(pb.non_dominated(F)) == [0, 1, 3]
-    idx = pb.spread_subset(np.array([[i, 10 - i] for i in range(11)], float), 3)
+    assert list(fronts.non_dominated(F)) == [0, 1, 3]
+    idx = fronts.spread_subset(np.array([[i, 10 - i] for i in range(11)], float), 3)
     assert list(idx) == [0, 5, 10]
 
 
 # --------------------------------------------------------------------------- GA-BP
+
+
+def _metrics(Y_true, Y_pred) -> dict:
+    return mt.output_metrics(Y_true, Y_pred, ("tr", "f_hz"))
 
 
 def _toy_data(n=20, seed=0):
@@ -142,7 +161,7 @@ def _toy_data(n=20, seed=0):
 
 
 def test_n_weights_is_37_for_the_paper_network():
-    assert sg.n_weights(4, 5, 2) == 37
+    assert gabp.n_weights(4, 5, 2) == 37
 
 
 def test_ga_population_batched_equals_per_individual():
@@ -152,22 +171,22 @@ def test_ga_population_batched_equals_per_individual():
     Yb = Y[None].repeat(3, 1, 1)
     mask = torch.ones(3, len(X), dtype=torch.float64)
     mask[1, :5] = 0.0
-    batched = sg.batched_mse(pop, X, Yb, mask, 5)
+    batched = gabp.batched_mse(pop, X, Yb, mask, 5)
     assert batched.shape == (3, 50)
     for m in range(3):
         keep = mask[m] > 0
         for p in range(50):
-            out = sg.forward_single(pop[m, p], X, 5)
+            out = gabp.forward_single(pop[m, p], X, 5)
             ref = ((out[keep] - Y[keep]) ** 2).mean()
             assert float(batched[m, p]) == pytest.approx(float(ref), rel=1e-12)
 
 
 def test_ga_improves_training_error_over_generations():
     X, Y = _toy_data()
-    st = sg.GABPSettings(ga_generations=60)
+    st = gabp.GABPSettings(ga_generations=60)
     g = torch.Generator().manual_seed(1)
     mask = torch.ones(2, len(X), dtype=torch.float32)
-    best, hist = sg.genetic_search(X.float(), Y[None].repeat(2, 1, 1).float(), mask, st, g)
+    best, hist = gabp.genetic_search(X.float(), Y[None].repeat(2, 1, 1).float(), mask, st, g)
     hist = hist.numpy()
     assert hist.shape == (2, 61)
     assert np.all(np.diff(hist, axis=1) <= 1e-7)  # elitism: never worse
@@ -181,38 +200,38 @@ def test_bp_gradient_adam_and_loss_reduction():
     Yb = Y[None].repeat(3, 1, 1)
     mask = torch.ones(3, len(X), dtype=torch.float64)
     mask[2, ::2] = 0.0
-    loss, grad = sg.loss_and_gradient(w, X, Yb, mask, 5)
+    loss, grad = gabp.loss_and_gradient(w, X, Yb, mask, 5)
     wa = w.clone().requires_grad_(True)
-    la = sg.batched_mse(wa[:, None, :], X, Yb, mask, 5)[:, 0]
+    la = gabp.batched_mse(wa[:, None, :], X, Yb, mask, 5)[:, 0]
     la.sum().backward()
     torch.testing.assert_close(loss, la.detach())
     torch.testing.assert_close(grad, wa.grad)
     # the written-out Adam is torch.optim.Adam
-    st = sg.GABPSettings(bp_epochs=30)
-    w_ours, hist = sg.backpropagate(w, X, Yb, mask, st)
+    st = gabp.GABPSettings(bp_epochs=30)
+    w_ours, hist = gabp.backpropagate(w, X, Yb, mask, st)
     wt = w.clone().requires_grad_(True)
     opt = torch.optim.Adam([wt], lr=0.01)
     for _ in range(30):
         opt.zero_grad()
-        sg.batched_mse(wt[:, None, :], X, Yb, mask, 5)[:, 0].sum().backward()
+        gabp.batched_mse(wt[:, None, :], X, Yb, mask, 5)[:, 0].sum().backward()
         opt.step()
     torch.testing.assert_close(w_ours, wt.detach())
     # and BP reduces the loss
-    _, hist = sg.backpropagate(w, X, Yb, mask, sg.GABPSettings(bp_epochs=300))
+    _, hist = gabp.backpropagate(w, X, Yb, mask, gabp.GABPSettings(bp_epochs=300))
     assert hist.shape == (3, 301)
     assert np.all(hist[:, -1].numpy() < 0.3 * hist[:, 0].numpy())
 
 
 def test_train_gabp_fits_the_true_model_and_is_deterministic():
-    space = pb.DesignSpace()
+    space = space_.DesignSpace()
     X = space.latin_hypercube(30, np.random.default_rng(0))
-    Y = pb.SeatObjectives().evaluate_batch_exact(X)
-    st = sg.GABPSettings(ga_generations=20, bp_epochs=300)
-    a = sg.train_gabp(X, Y, (space.xl, space.xu), st, seed=5)
-    b = sg.train_gabp(X, Y, (space.xl, space.xu), st, seed=5)
+    Y = sm.SeatObjectives().evaluate_batch_exact(X)
+    st = gabp.GABPSettings(ga_generations=20, bp_epochs=300)
+    a = gabp.train_gabp(X, Y, (space.xl, space.xu), st, seed=5)
+    b = gabp.train_gabp(X, Y, (space.xl, space.xu), st, seed=5)
     torch.testing.assert_close(a.genomes, b.genomes, rtol=0, atol=0)
     assert a.bp_history[0, -1] < a.bp_history[0, 0] <= a.ga_history[0, 0]
-    m = sg.objective_metrics(Y, a.predict(X))
+    m = _metrics(Y, a.predict(X))
     assert m["tr"]["r2"] > 0.9 and m["f_hz"]["r2"] > 0.9
 
 
@@ -223,32 +242,32 @@ def test_gp_interpolates_a_smooth_function():
     rng = np.random.default_rng(0)
     X = rng.uniform(0, 1, (40, 4))
     f = lambda Z: 1.5 + np.sin(3 * Z[:, 0]) + Z[:, 1] ** 2 + 0.1 * Z[:, 2]  # noqa: E731
-    gp = sg.GaussianProcess("matern52", restarts=1).fit(X, f(X))
+    gp = gpm.GaussianProcess("matern52", restarts=1).fit(X, f(X))
     Z = rng.uniform(0, 1, (200, 4))
     assert np.sqrt(np.mean((gp.predict(Z) - f(Z)) ** 2)) < 0.03
     mu, sd = gp.predict(X[:5], return_std=True)
     np.testing.assert_allclose(mu, f(X[:5]), atol=1e-3)
     assert np.all(sd < 1e-2)
     assert gp.lengthscales[3] > gp.lengthscales[0]  # the unused input is the flattest
-    sur = sg.GPSurrogate(([0] * 4, [1] * 4), restarts=1).fit(X, np.column_stack([f(X), f(X)]))
+    sur = gpm.GPSurrogate(([0] * 4, [1] * 4), restarts=1).fit(X, np.column_stack([f(X), f(X)]))
     assert sur.predict(Z).shape == (200, 2)
 
 
 def test_metrics_on_known_data():
     y = np.array([1.0, 2.0, 3.0, 4.0])
     p = np.array([1.5, 2.0, 2.0, 4.0])
-    m = sg.regression_metrics(y, p)
+    m = mt.regression_metrics(y, p)
     assert m["mae"] == pytest.approx(0.375)
     assert m["rmse"] == pytest.approx(math.sqrt(1.25 / 4))
     assert m["r2"] == pytest.approx(1 - 1.25 / 5.0)
-    both = sg.objective_metrics(np.column_stack([y, 2 * y]), np.column_stack([p, 2 * y]))
+    both = _metrics(np.column_stack([y, 2 * y]), np.column_stack([p, 2 * y]))
     assert both["f_hz"] == {"r2": 1.0, "mae": 0.0, "rmse": 0.0}
-    s = sg.summarize_metrics(
-        [both, sg.objective_metrics(np.column_stack([y, 2 * y]), np.column_stack([y, 2 * y]))]
+    s = mt.summarize_metrics(
+        [both, _metrics(np.column_stack([y, 2 * y]), np.column_stack([y, 2 * y]))]
     )
     assert s["tr"]["mae"] == pytest.approx(0.1875)
     assert s["tr"]["mae_sd"] == pytest.approx(np.std([0.375, 0.0], ddof=1))
-    masks = sg.kfold_masks(10, 3, 2, np.random.default_rng(0))
+    masks = mt.kfold_masks(10, 3, 2, np.random.default_rng(0))
     assert masks.shape == (2, 3, 10) and np.all(masks.sum(axis=1) == 1)
 
 
@@ -256,16 +275,16 @@ def test_metrics_on_known_data():
 
 
 def test_nsga2_front_is_non_dominated():
-    space = pb.DesignSpace()
+    space = space_.DesignSpace()
 
     class Quadratic:
         def predict(self, X):
             U = space.to_unit(X)
             return np.column_stack([(U**2).sum(1), ((U - 1) ** 2).sum(1)])
 
-    X, F = pl.run_nsga2(
-        pb.SurrogateProblem(space, Quadratic()),
-        pl._nsga_settings(pl.OptimizerConfig(), 30, 40),
+    X, F = nsga.run_nsga2(
+        nsga.SurrogateProblem(PaperProblem(sm.SeatObjectives()), Quadratic()),
+        nsga.nsga_settings(pl.OptimizerConfig(), 30, 40),
         seed=1,
     )
     assert len(F) >= 10 and np.all(space.contains(X))
@@ -277,19 +296,19 @@ def test_nsga2_front_is_non_dominated():
 
 def test_decision_rules_on_a_known_front():
     F = np.array([[0.0, 1.0], [0.1, 0.5], [0.2, 0.2], [0.5, 0.1], [1.0, 0.0]])
-    assert pl.knee_point(F) == 2
-    assert pl.knee_point(F * [3.0, 0.01] + [1.0, 2.0]) == 2  # scale-free
-    assert pl.asf_point(F, [0.5, 0.5]) == 2
-    assert pl.asf_point(F, [0.9, 0.1]) == 3  # tolerates more TR
-    assert pl.asf_point(F, [0.1, 0.9]) == 1
-    assert pl.select(F, "knee") == 2
+    assert fronts.knee_point(F) == 2
+    assert fronts.knee_point(F * [3.0, 0.01] + [1.0, 2.0]) == 2  # scale-free
+    assert fronts.asf_point(F, [0.5, 0.5]) == 2
+    assert fronts.asf_point(F, [0.9, 0.1]) == 3  # tolerates more TR
+    assert fronts.asf_point(F, [0.1, 0.9]) == 1
+    assert fronts.select(F, "knee") == 2
 
 
 def test_hypervolume_of_a_known_front():
     F = np.array([[0.5, 0.5]])
-    assert pl.hypervolume(F, [1.0, 1.0], [0, 0], [1, 1]) == pytest.approx(0.25)
-    assert pl.hypervolume(F * 2, [2.0, 2.0], [0, 0], [2, 2]) == pytest.approx(0.25)
-    assert pl.hypervolume(np.array([[1.5, 0.2]]), [1.0, 1.0], [0, 0], [1, 1]) == 0.0
+    assert fronts.hypervolume(F, [1.0, 1.0], [0, 0], [1, 1]) == pytest.approx(0.25)
+    assert fronts.hypervolume(F * 2, [2.0, 2.0], [0, 0], [2, 2]) == pytest.approx(0.25)
+    assert fronts.hypervolume(np.array([[1.5, 0.2]]), [1.0, 1.0], [0, 0], [1, 1]) == 0.0
 
 
 # --------------------------------------------------------------------------- config
@@ -323,32 +342,17 @@ def test_spec_table_and_config_files(tmp_path):
     for name, spec in pl.OPTIMIZER_SETTINGS.items():
         assert spec.description and spec.unit
         assert getattr(cfg, name) == spec.default
-    assert (
-        cfg.ga_population,
-        cfg.ga_generations,
-        cfg.ga_crossover,
-        cfg.ga_mutation,
-        cfg.bp_epochs,
-        cfg.learning_rate,
-        cfg.samples,
-    ) == (50, 100, 0.8, 0.1, 1000, 0.01, 30)
-    assert (cfg.nsga_population, cfg.nsga_generations, cfg.nsga_crossover, cfg.nsga_mutation) == (
-        50,
-        100,
-        0.9,
-        0.1,
-    )
     flat = tmp_path / "flat.yaml"
     flat.write_text("samples: 40\nsurrogate: gp\n")
-    assert pl.load_config_file(flat).samples == 40
+    assert config.load_config_file(flat).samples == 40
     ros = tmp_path / "ros.yaml"
     ros.write_text("/**:\n  ros__parameters:\n    seed: 7\n    learning_rate: 1\n")
-    c = pl.load_config_file(ros)
+    c = config.load_config_file(ros)
     assert c.seed == 7 and c.learning_rate == 1.0
     bad = tmp_path / "bad.yaml"
     bad.write_text("ga_population: 10000000\n")
     with pytest.raises(ValueError, match="ga_population"):
-        pl.load_config_file(bad)
+        config.load_config_file(bad)
 
 
 # --------------------------------------------------------------------------- pipeline
@@ -362,7 +366,7 @@ def test_same_seed_same_result_and_verification_is_true_simulation():
     c = pl.run_optimization(cfg.replace(seed=4))
     assert c["pareto_front"] != a["pareto_front"]
     for row in a["pareto_front"]:
-        p = pb.seat_with(SeatParams(), pb.design_from_dict(row))
+        p = space_.seat_with(SeatParams(), space_.design_from_dict(row))
         f_r, tr = model.resonance(p, 0.5, 20.0, "equivalent")
         assert (row["tr"], row["f_hz"]) == (tr, f_r)
 
@@ -466,16 +470,16 @@ def test_paper_configuration_on_the_linear_model(paper_run):
         assert res["surrogate"]["holdout"]["runs"] == 10
     assert res["true_simulations"]["verification"] <= 50
     sel = res["selected"]
-    assert set(sel["params"]) == set(pb.DESIGN_KEYS)
+    assert set(sel["params"]) == set(space_.DESIGN_KEYS)
     assert set(sel["predicted"]) == set(sel["simulated"]) == {"tr", "f_hz"}
-    p = pb.seat_with(SeatParams(), pb.design_from_dict(sel["params"]))
+    p = space_.seat_with(SeatParams(), space_.design_from_dict(sel["params"]))
     f_r, tr = model.resonance(p, 0.5, 20.0, "equivalent")
     assert (sel["simulated"]["tr"], sel["simulated"]["f_hz"]) == (tr, f_r)
     assert sel["relative_error_pct"]["tr"] == pytest.approx(
         100 * abs(sel["predicted"]["tr"] - tr) / tr
     )
     F = np.array([[r["tr"], r["f_hz"]] for r in res["pareto_front"]])
-    assert len(pb.non_dominated(F)) == len(F)
+    assert len(fronts.non_dominated(F)) == len(F)
     for r in res["pareto_front"]:
         assert r["tr_error_pct"] == pytest.approx(100 * abs(r["tr_predicted"] - r["tr"]) / r["tr"])
     b = res["baseline"]
@@ -486,8 +490,51 @@ def test_paper_configuration_on_the_linear_model(paper_run):
     assert res["timing_s"]["total"] < 60
 
 
-def test_the_three_homes_of_the_paper_defaults_agree():
-    # OPTIMIZER_SETTINGS (the parameter table), OptimizerConfig (the run) and the surrogate's
-    # GABPSettings (Table 3) each carry the defaults: they must not drift apart
-    assert pl.OptimizerConfig().to_dict() == pl.default_settings()
-    assert pl._gabp_settings(pl.OptimizerConfig()) == sg.GABPSettings()
+def test_settings_table_matches_the_papers_tables():
+    # the one home of the paper's defaults, against ../shared/paper/tables.json
+    cfg = pl.OptimizerConfig()
+    t3, ga = TABLES["table3_gabp"], TABLES["nsga2"]
+    assert {k: cfg[k] for k in t3 if k != "training_samples"} == {
+        k: v for k, v in t3.items() if k != "training_samples"
+    }
+    assert cfg.samples == t3["training_samples"]
+    assert gabp.GABPSettings.from_settings(cfg) == gabp.GABPSettings()
+    assert (gabp.GABPSettings().hidden_neurons, gabp.GABPSettings().ga_population) == (5, 50)
+    assert {k: cfg[f"nsga_{k}"] for k in ga} == ga
+    for var in space_.DESIGN_KEYS:
+        name, unit = var.split("_", 1)
+        assert [cfg[f"{name}_min_{unit}"], cfg[f"{name}_max_{unit}"]] == TABLES["design_bounds"][
+            var
+        ]
+    assert space_.space_from_settings(cfg) == space_.DesignSpace()
+    assert settings.default_settings() == cfg.to_dict()
+    assert cfg.problem == "paper" and cfg.surrogate == "gabp"
+
+
+def test_presets_are_named_override_sets():
+    imp = pl.OptimizerConfig.improved(seed=3)
+    assert imp == pl.OptimizerConfig.preset("improved", seed=3)
+    changed = {k for k, v in imp.items() if v != pl.OptimizerConfig()[k]}
+    assert changed == set(config.PRESETS["improved"]) - {"gp_kernel"} | {"seed"}
+    assert pl.OptimizerConfig.preset("paper") == pl.OptimizerConfig()
+    # 20 LHS samples + 6 rounds x 5 infill + 30 verified = the paper's 80 true simulations
+    assert imp.samples + imp.infill_rounds * imp.infill_points + imp.verify_points == 80
+    with pytest.raises(ValueError, match="unknown preset"):
+        pl.OptimizerConfig.preset("fast")
+    with pytest.raises(TypeError):
+        config.PRESETS["improved"]["samples"] = 5
+
+
+def test_config_is_an_immutable_validated_mapping():
+    cfg = pl.OptimizerConfig(samples=40)
+    assert cfg.samples == cfg["samples"] == 40 and "samples" in cfg
+    with pytest.raises(AttributeError, match="immutable"):
+        cfg.samples = 5
+    with pytest.raises(AttributeError, match="no optimizer setting"):
+        cfg.no_such_setting  # noqa: B018
+    assert cfg.replace(samples=30) == pl.OptimizerConfig()
+    assert hash(cfg.replace(samples=30)) == hash(pl.OptimizerConfig())
+    assert repr(cfg) == "OptimizerConfig(samples=40)"
+    import pickle
+
+    assert pickle.loads(pickle.dumps(cfg)) == cfg

@@ -35,20 +35,13 @@ from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
 from seat_common.cli import CliParser, print_error
+from seat_optimizer.config import PRESETS
 
 from . import report
 
 PROG = "demo"
-# the optimizer's improved pipeline (seat_optimizer.pipeline.IMPROVED_OVERRIDES): GP
-# surrogate with infill rounds, as ROS parameters
-IMPROVED_PIPELINE = {
-    "surrogate": "gp",
-    "gp_kernel": "matern32",
-    "samples": 20,
-    "infill_rounds": 6,
-    "infill_points": 5,
-    "verify_points": 30,
-}
+# the optimizer's improved pipeline (GP surrogate with infill rounds), as ROS parameters
+IMPROVED_PIPELINE = PRESETS["improved"]
 NS = "/seat"
 DRAIN_S = 1.0  # wall time the analyzer gets to take samples in flight before its reset
 RECORD_SLACK_S = 0.05  # analyzer record longer than the stage by more: it held older samples

@@ -2,10 +2,10 @@
 
     optimize --config cfg.yaml --seed 3 --json out/opt.json --plot out/opt.png
 
-Settings (pipeline.OPTIMIZER_SETTINGS; defaults = the paper's configuration) come from the
-defaults, then --improved (pipeline.IMPROVED_OVERRIDES: GP surrogate with infill rounds; the
+Settings (settings.OPTIMIZER_SETTINGS; defaults = the paper's configuration) come from the
+defaults, then --improved (config.PRESETS["improved"]: GP surrogate with infill rounds; the
 config file's own values win), then --config (a ROS 2 params file, e.g. the node's, or a
-plain mapping; pipeline.load_config_file), then -p NAME=VALUE, then --seed. The whole set is
+plain mapping; config.load_config_file), then -p NAME=VALUE, then --seed. The whole set is
 validated by the core (absurd sizes are refused with its reason). Same settings and seed,
 same result.
 
@@ -30,7 +30,8 @@ from seat_common.jsonable import json_text
 from seat_common.settings import parse_overrides
 
 from . import pipeline
-from .pipeline import IMPROVED_OVERRIDES, OPTIMIZER_SETTINGS, OptimizerConfig
+from .config import PRESETS, OptimizerConfig, load_config_file
+from .settings import OPTIMIZER_SETTINGS, default_settings
 
 PROG = "optimize"
 BAR_WIDTH = 30
@@ -90,12 +91,12 @@ def _overrides(items: list[str]) -> dict:
 
 def configure(args: argparse.Namespace) -> OptimizerConfig:
     """The validated config of the command line; CliError / ValueError with a reason."""
-    values = pipeline.default_settings()
+    values = default_settings()
     if args.improved:
-        values.update(IMPROVED_OVERRIDES)
+        values.update(PRESETS["improved"])
     if args.config:
-        file_values = pipeline.load_config_file(args.config).to_dict()
-        defaults = pipeline.default_settings()
+        file_values = load_config_file(args.config).to_dict()
+        defaults = default_settings()
         # the file's settings: those it moved off the defaults (they win over --improved)
         values.update({k: v for k, v in file_values.items() if v != defaults[k]})
     p_values = _overrides(args.overrides)

@@ -77,9 +77,9 @@ from seat_common.settings import SettingSpec, check_setting
 from seat_common.topics import DEFAULT_NAMESPACE
 
 from . import pipeline
-from . import problem as pb
 from .cli_optimize import complete_result
 from .pipeline import OPTIMIZER_SETTINGS, OptimizationCancelled, OptimizerConfig
+from .space import DESIGN_KEYS, DESIGN_VARIABLES, SI_PER_PAPER_UNIT
 
 NODE_NAME = "optimizer"
 STATUS_NAME = "seat_optimizer: optimizer"
@@ -140,8 +140,8 @@ def selected_si(result: dict | None) -> dict[str, float] | None:
         return None
     params = sel["params"]
     return {
-        var: float(params[key]) * pb.SI_PER_PAPER_UNIT
-        for var, key in zip(pb.DESIGN_VARIABLES, pb.DESIGN_KEYS)
+        var: float(params[key]) * SI_PER_PAPER_UNIT
+        for var, key in zip(DESIGN_VARIABLES, DESIGN_KEYS)
     }
 
 
@@ -150,8 +150,8 @@ def pareto_front_message(result: dict) -> Float64MultiArray:
     front = result.get("pareto_front") or []
     n = len(front)
     rows = []
-    for key in pb.DESIGN_KEYS:
-        rows.append([float(p[key]) * pb.SI_PER_PAPER_UNIT for p in front])
+    for key in DESIGN_KEYS:
+        rows.append([float(p[key]) * SI_PER_PAPER_UNIT for p in front])
     for key in ("tr", "f_hz"):
         rows.append([math.nan if p.get(key) is None else float(p[key]) for p in front])
     msg = Float64MultiArray()
@@ -243,7 +243,7 @@ class OptimizerNode(Node):
     def _validate(self, values: dict) -> tuple[OptimizerConfig, dict]:
         """(config, node settings) of a complete set of values; ValueError with a reason."""
         config = OptimizerConfig.from_mapping({k: values[k] for k in OPTIMIZER_SETTINGS})
-        pipeline.build_objectives(config)  # reads seat_params_file: a bad file fails now
+        pipeline.build_problem(config)  # reads seat_params_file: a bad file fails now
         node_values = {k: values[k] for k in NODE_SETTINGS}
         for name in NODE_SETTINGS:
             check_setting(name, node_values[name], NODE_SETTINGS)

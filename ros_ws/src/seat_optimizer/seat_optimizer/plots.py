@@ -22,8 +22,9 @@ import numpy as np
 
 from seat_sim import model
 
-from . import pipeline
-from . import problem as pb
+from .config import OptimizerConfig
+from .problems.seat_model import base_seat_from_settings
+from .space import design_from_dict, seat_with
 
 __all__ = [
     "optimization_figure",
@@ -81,8 +82,8 @@ def plot_objectives(ax, result: dict) -> None:
 def transmissibility_curves(result: dict, frequency_hz=None) -> dict:
     """{"frequency_hz", "before", "after" (None without a selected design), "friction"}:
     |H| of the cushion for the base seat and for it with the selected design."""
-    cfg = pipeline.OptimizerConfig.from_mapping(result["config"])
-    base = pipeline.build_base_seat(cfg)
+    cfg = OptimizerConfig.from_mapping(result["config"])
+    base = base_seat_from_settings(cfg)
     friction = cfg.friction if cfg.friction in model.LINEAR_MODES else "equivalent"
     f = (
         np.geomspace(F_MIN_HZ, F_MAX_HZ, 600)
@@ -93,7 +94,7 @@ def transmissibility_curves(result: dict, frequency_hz=None) -> dict:
     after = None
     sel = result.get("selected") or {}
     if sel.get("params"):
-        seat = pb.seat_with(base, pb.design_from_dict(sel["params"]))
+        seat = seat_with(base, design_from_dict(sel["params"]))
         after = np.abs(model.frequency_response(seat, f, friction))
     return {"frequency_hz": f, "before": before, "after": after, "friction": friction}
 

@@ -1,0 +1,149 @@
+"""NSGA-II (pymoo) on a surrogate or directly on the true model, and the reference front.
+How the settings map onto pymoo's SBX and PM operators: docs/optimizer.md."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping
+
+import numpy as np
+from pymoo.algorithms.moo.nsga2 import NSGA2
+from pymoo.core.problem import Problem as PymooProblem
+from pymoo.operators.crossover.sbx import SBX
+from pymoo.operators.mutation.pm import PM
+
+from .cancel import Cancel, check_cancel
+from .problems import Problem, build_problem
+
+REFERENCE_SEED = 20240611  # the reference front is the same for every run seed
+
+
+class SurrogateProblem(PymooProblem):
+    """pymoo Problem on a surrogate's predictions of a problem's outputs (objectives, and
+    the constraints as g <= 0)."""
+
+    def __init__(self, problem: Problem, surrogate):
+        super().__init__(
+            n_var=problem.space.n_var,
+            n_obj=problem.n_obj,
+            n_ieq_constr=len(problem.constraints),
+            xl=problem.space.xl,
+            xu=problem.space.xu,
+        )
+        self.problem = problem
+        self.surrogate = surrogate
+        self.n_evaluated = 0
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        self.n_evaluated += len(X)
+        P = np.asarray(self.surrogate.predict(X), float)
+        out["F"] = P[:, : self.problem.n_obj]
+        if self.problem.constraints:
+            out["G"] = self.problem.violations(P)
+
+
+class TrueModelProblem(PymooProblem):
+    """pymoo Problem on the true model: the problem's vectorised evaluation where it has
+    one, else through `evaluator` (a TrueModelEvaluator)."""
+
+    def __init__(self, problem: Problem, evaluator=None):
+        super().__init__(
+            n_var=problem.space.n_var,
+            n_obj=problem.n_obj,
+            n_ieq_constr=len(problem.constraints),
+            xl=problem.space.xl,
+            xu=problem.space.xu,
+        )
+        self.problem = problem
+        self.evaluator = evaluator
+        self.n_evaluated = 0
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        P = self.problem.evaluate_batch(X)
+        if P is None:
+            if self.evaluator is None:
+                raise ValueError(f"problem {self.problem.name!r} has no vectorised true model")
+            P = self.evaluator(X)
+        self.n_evaluated += len(X)
+        out["F"] = P[:, : self.problem.n_obj]
+        if self.problem.constraints:
+            out["G"] = self.problem.violations(P)
+
+
+def nsga_settings(s: Mapping, population: int | None = None, generations: int | None = None):
+    """The NSGA-II settings of an optimizer settings mapping (population and generations
+    replaced when given)."""
+    return {
+        "population": population or s["nsga_population"],
+        "generations": generations or s["nsga_generations"],
+        "crossover": s["nsga_crossover"],
+        "crossover_eta": s["nsga_crossover_eta"],
+        "mutation": s["nsga_mutation"],
+        "mutation_eta": s["nsga_mutation_eta"],
+        "mutation_per": s["nsga_mutation_per"],
+    }
+
+
+def _nsga2(settings: dict) -> NSGA2:
+    if settings["mutation_per"] == "variable":
+        mut = PM(prob=1.0, prob_var=settings["mutation"], eta=settings["mutation_eta"])
+    else:
+        mut = PM(prob=settings["mutation"], eta=settings["mutation_eta"])
+    return NSGA2(
+        pop_size=settings["population"],
+        crossover=SBX(prob=settings["crossover"], eta=settings["crossover_eta"]),
+        mutation=mut,
+        eliminate_duplicates=True,
+    )
+
+
+def run_nsga2(
+    problem: PymooProblem,
+    settings: dict,
+    seed: int,
+    stage: str = "nsga2",
+    progress: Callable[[int, float], None] | None = None,
+    cancel: Cancel | None = None,
+):
+    """NSGA-II (pymoo, ask/advance loop) -> (X, F) of the final non-dominated set, sorted by
+    the first objective. `cancel` is polled before every generation; `progress(generation,
+    fraction)` after."""
+    algo = _nsga2(settings)
+    n_gen = settings["generations"]
+    algo.setup(problem, termination=("n_gen", n_gen), seed=int(seed), verbose=False)
+    gen = 0
+    while algo.has_next():
+        check_cancel(cancel, stage, gen)
+        algo.next()
+        gen += 1
+        if progress is not None:
+            progress(gen, gen / n_gen)
+    res = algo.result()
+    X, F = np.atleast_2d(res.X), np.atleast_2d(res.F)
+    order = np.argsort(F[:, 0], kind="stable")
+    return X[order], F[order]
+
+
+_REFERENCE_CACHE: dict = {}
+
+
+def reference_front(
+    settings: Mapping,
+    progress: Callable[[int, float], None] | None = None,
+    cancel: Cancel | None = None,
+):
+    """(X, F, seconds) of NSGA-II run directly on the vectorised true model with
+    reference_population x reference_generations; cached per problem and settings within
+    the process (seed fixed: REFERENCE_SEED)."""
+    problem = build_problem(settings)
+    nsga = nsga_settings(
+        settings, settings["reference_population"], settings["reference_generations"]
+    )
+    key = (problem, tuple(sorted(nsga.items())))
+    if key in _REFERENCE_CACHE:
+        return _REFERENCE_CACHE[key]
+    t0 = time.perf_counter()
+    X, F = run_nsga2(TrueModelProblem(problem), nsga, REFERENCE_SEED, "reference", progress, cancel)
+    out = (X, F, time.perf_counter() - t0)
+    _REFERENCE_CACHE[key] = out
+    return out

@@ -1,0 +1,44 @@
+"""Stage assess: the surrogate to optimise on, fitted on the samples, and its accuracy
+(repeated k-fold CV on the samples, the hold-out set), by the surrogate's `assess`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..surrogates import AssessPlan, Surrogate
+from .context import RunContext
+from .sample import Samples
+
+
+@dataclass(frozen=True)
+class Assessment:
+    model: Surrogate
+    accuracy: dict  # {"cv", "holdout", "final_holdout", "train"}
+
+
+def assess(ctx: RunContext, samples: Samples) -> Assessment:
+    cfg = ctx.config
+    with ctx.timed("surrogate"):
+        plan = AssessPlan(
+            cfg.accuracy_seeds,
+            cfg.cv_folds,
+            cfg.cv_repeats,
+            np.random.default_rng(ctx.seeds.cv),
+            samples.X_hold,
+            samples.Y_hold,
+            ctx.problem.output_names,
+        )
+        model, accuracy = ctx.surrogate.assess(
+            cfg,
+            ctx.problem.space.bounds,
+            samples.X,
+            samples.Y,
+            ctx.seeds.surrogate_seed(ctx.surrogate),
+            plan,
+            lambda stage, gen, frac: ctx.tracker.report(stage, gen, frac, key="surrogate"),
+            ctx.cancel,
+        )
+    ctx.tracker.finish("surrogate")
+    return Assessment(model, accuracy)

@@ -1,0 +1,60 @@
+"""NSGA-II on the surrogate: the designs it proposes (each infill round and the final run)."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..nsga import SurrogateProblem, nsga_settings, run_nsga2
+from ..surrogates import Surrogate
+from .context import RunContext
+
+
+@dataclass(frozen=True)
+class Proposals:
+    """X: the predicted front (sorted by the first objective); F: its predicted objectives;
+    P: its predicted outputs (objectives, then constrained quantities); seconds of NSGA-II."""
+
+    X: np.ndarray
+    F: np.ndarray
+    P: np.ndarray
+    seconds: float
+
+
+def search(
+    ctx: RunContext,
+    model: Surrogate,
+    run: int,
+    progress: Callable[[int, float], None] | None = None,
+) -> Proposals:
+    """NSGA-II run number `run` (its own seed) on `model`."""
+    t0 = time.perf_counter()
+    X, F = run_nsga2(
+        SurrogateProblem(ctx.problem, model),
+        nsga_settings(ctx.config),
+        ctx.seeds.nsga[run],
+        "nsga2",
+        progress,
+        ctx.cancel,
+    )
+    P = F
+    if ctx.problem.constraints:
+        P = np.hstack([F, np.asarray(model.predict(X), float)[:, ctx.problem.n_obj :]])
+    return Proposals(X, F, P, time.perf_counter() - t0)
+
+
+def final_search(ctx: RunContext, model: Surrogate, infill_seconds: float = 0.0) -> Proposals:
+    """The last NSGA-II run, on the final surrogate (timing "nsga2" = all runs)."""
+    n = ctx.n_runs
+    prop = search(
+        ctx,
+        model,
+        n - 1,
+        lambda g, f: ctx.tracker.report("nsga2", g, (n - 1 + f) / n, key="optimize"),
+    )
+    ctx.timing["nsga2"] = infill_seconds + prop.seconds
+    ctx.tracker.finish("optimize")
+    return prop

@@ -1,0 +1,143 @@
+"""The surrogate protocol: a model of the true model's outputs that NSGA-II optimises on,
+and its accuracy assessment (repeated k-fold CV on the samples, a fresh hold-out set)."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from typing import ClassVar
+
+import numpy as np
+
+from seat_common.settings import SettingSpec
+
+from ..cancel import Cancel, check_cancel
+from .metrics import kfold_masks, mean_over_repeats, output_metrics, summarize_metrics
+
+Progress = Callable[[str, int, float], None]
+
+
+@dataclass(frozen=True)
+class AssessPlan:
+    """How accuracy is measured: `runs` independent training runs (their own seeds), each
+    with `repeats` k-fold partitions (from `rng`) into `folds`, and each run's model on all
+    samples tested on the hold-out set (X_hold, Y_hold; may be empty)."""
+
+    runs: int
+    folds: int
+    repeats: int
+    rng: np.random.Generator
+    X_hold: np.ndarray
+    Y_hold: np.ndarray
+    names: Sequence[str]
+
+    @property
+    def has_holdout(self) -> bool:
+        return len(self.X_hold) > 0
+
+
+class Surrogate(ABC):
+    """A regression model of the problem's outputs on designs in paper units.
+
+    Subclasses set ``name`` (the `surrogate` setting's value) and their own ``settings``
+    (added to the optimizer's table), implement `create`, `fit` and `predict`, and register
+    with `register_surrogate`. ``seed_stream`` names the run's random stream their seeds
+    come from; ``has_std`` says whether `predict(X, return_std=True)` works.
+    """
+
+    name: ClassVar[str]
+    summary: ClassVar[str] = ""  # one phrase for the `surrogate` setting's description
+    settings: ClassVar[tuple[SettingSpec, ...]] = ()
+    seed_stream: ClassVar[str] = "model"
+    has_std: ClassVar[bool] = False
+
+    @classmethod
+    @abstractmethod
+    def create(cls, settings: Mapping, bounds, seed: int) -> Surrogate:
+        """An unfitted model from the optimizer settings, the design bounds and a seed."""
+
+    @abstractmethod
+    def fit(
+        self, X, Y, progress: Progress | None = None, cancel: Cancel | None = None
+    ) -> Surrogate:
+        """Train on X (n, n_var), Y (n, n_outputs); returns self."""
+
+    @abstractmethod
+    def predict(self, X, return_std: bool = False):
+        """(n, n_outputs) predictions; with return_std also their standard deviations."""
+
+    @classmethod
+    def check_settings(cls, settings: Mapping, n_train_max: int, models: int) -> None:
+        """Refuse absurd sizes (at most `n_train_max` training samples, `models` fits for
+        the accuracy figures); ValueError with a reason."""
+        return None
+
+    @classmethod
+    def describe(cls, settings: Mapping, n_in: int, n_out: int) -> dict:
+        """Extra entries of the result's `surrogate` block."""
+        return {}
+
+    @classmethod
+    def assess(
+        cls,
+        settings: Mapping,
+        bounds,
+        X,
+        Y,
+        seed: int,
+        plan: AssessPlan,
+        progress: Progress | None = None,
+        cancel: Cancel | None = None,
+    ) -> tuple[Surrogate, dict]:
+        """The model to optimise on (fitted on all samples with `seed`) and its accuracy.
+
+        Run s of the plan uses seeds from seed + 1000 (s + 1), so the assessment never
+        changes the model. Per run, CV metrics pool the out-of-fold predictions of all
+        samples of one repeat, then average over the repeats; summaries give mean and sd
+        over the runs. Returns (model, {"cv", "holdout", "final_holdout", "train"})."""
+        X, Y = np.asarray(X, float), np.asarray(Y, float)
+        test = kfold_masks(len(X), plan.folds, plan.repeats, plan.rng)
+        total = 1 + plan.runs * (plan.repeats * plan.folds + 1)
+        model = cls.create(settings, bounds, seed).fit(X, Y, cancel=cancel)
+        done = 1
+        if progress is not None:
+            progress(cls.name, done, done / total)
+        report = initial_report(model, X, Y, plan)
+        cv_runs, hold_runs = [], []
+        for s in range(plan.runs):
+            base = seed + 1000 * (s + 1)
+            check_cancel(cancel, cls.name, done)
+            full = cls.create(settings, bounds, base).fit(X, Y, cancel=cancel)
+            done += 1
+            if plan.has_holdout:
+                hold_runs.append(output_metrics(plan.Y_hold, full.predict(plan.X_hold), plan.names))
+            reps = []
+            for r in range(plan.repeats):
+                oof = np.empty_like(Y)
+                for k in range(plan.folds):
+                    check_cancel(cancel, cls.name, done)
+                    tr, te = ~test[r, k], test[r, k]
+                    m = cls.create(settings, bounds, base + 1 + r * plan.folds + k)
+                    oof[te] = m.fit(X[tr], Y[tr], cancel=cancel).predict(X[te])
+                    done += 1
+                    if progress is not None:
+                        progress(cls.name, done, done / total)
+                reps.append(output_metrics(Y, oof, plan.names))
+            if reps:
+                cv_runs.append(mean_over_repeats(reps))
+        report["cv"] = summarize_metrics(cv_runs) if cv_runs else None
+        report["holdout"] = summarize_metrics(hold_runs) if hold_runs else None
+        return model, report
+
+
+def initial_report(model: Surrogate, X, Y, plan: AssessPlan) -> dict:
+    """The accuracy report with the optimised model's own figures filled in."""
+    return {
+        "cv": None,
+        "holdout": None,
+        "final_holdout": output_metrics(plan.Y_hold, model.predict(plan.X_hold), plan.names)
+        if plan.has_holdout
+        else None,
+        "train": output_metrics(Y, model.predict(X), plan.names),
+    }

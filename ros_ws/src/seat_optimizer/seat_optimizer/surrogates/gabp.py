@@ -1,0 +1,487 @@
+"""The paper's GA-BP surrogate (Section 5.1, Table 3): a 4-H-2 tanh network whose weights a
+genetic algorithm initialises and backpropagation refines (torch). Many networks (CV folds,
+seeds) train as one batch. The algorithm and its operators: docs/optimizer.md."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import field, make_dataclass
+
+import numpy as np
+import torch
+
+from seat_common.settings import SettingSpec, spec_table
+
+from ..cancel import Cancel, check_cancel
+from . import register_surrogate
+from .base import AssessPlan, Progress, Surrogate, initial_report
+from .metrics import kfold_masks, mean_over_repeats, output_metrics, summarize_metrics
+
+# refusal limits of the combined sizes (each setting's own range is in the table)
+MAX_TENSOR_ELEMENTS = 5e7  # GA: networks x population x samples x hidden (float32)
+MAX_GA_WORK = 2e10  # GA: that x generations
+MAX_BP_WORK = 5e10  # BP: networks x samples x hidden x epochs
+
+GABP_SETTINGS = spec_table(
+    SettingSpec(
+        "hidden_neurons",
+        5,
+        "-",
+        "hidden layer size of the 4-H-2 network (paper: 5, 37 weights)",
+        1,
+        64,
+    ),
+    SettingSpec(
+        "ga_population", 50, "-", "GA population of network weight vectors (Table 3: 50)", 4, 10000
+    ),
+    SettingSpec("ga_generations", 100, "-", "GA generations (Table 3: 100)", 0, 100000),
+    SettingSpec(
+        "ga_crossover",
+        0.8,
+        "1",
+        "probability that a pair of GA parents is recombined (Table 3: 0.8)",
+        0.0,
+        1.0,
+    ),
+    SettingSpec(
+        "ga_mutation",
+        0.1,
+        "1",
+        "probability that each gene of a GA child is mutated (Table 3: 0.1)",
+        0.0,
+        1.0,
+    ),
+    SettingSpec(
+        "bp_epochs",
+        1000,
+        "-",
+        "backpropagation epochs from the best GA individual (Table 3: 1000)",
+        0,
+        1000000,
+    ),
+    SettingSpec(
+        "learning_rate", 0.01, "1", "backpropagation learning rate (Table 3: 0.01)", 1e-6, 10.0
+    ),
+    SettingSpec(
+        "bp_optimizer",
+        "adam",
+        "-",
+        "adam (torch.optim.Adam's update) or sgd (plain "
+        "gradient descent) on the mean squared error",
+        choices=("adam", "sgd"),
+    ),
+)
+
+# GABPSettings(hidden_neurons=5, ga_population=50, ...): the table's settings and defaults
+GABPSettings = make_dataclass(
+    "GABPSettings",
+    [(s.name, type(s.default), field(default=s.default)) for s in GABP_SETTINGS.values()],
+    frozen=True,
+    namespace={
+        "__doc__": "The GA-BP settings (GABP_SETTINGS; defaults = paper Table 3).",
+        "from_settings": classmethod(lambda cls, s: cls(**{k: s[k] for k in GABP_SETTINGS})),
+    },
+)
+GABPSettings.__module__ = __name__
+
+GENE_INIT = 1.0  # initial genes ~ U(-GENE_INIT, GENE_INIT)
+GENE_BOUND = 5.0  # genes clipped to [-GENE_BOUND, GENE_BOUND]
+MUTATION_SIGMA = 0.5  # initial Gaussian mutation step (normalised weight units)
+BLEND_EXTENSION = 0.25  # a ~ U(-d, 1 + d) in intermediate recombination
+
+
+def n_weights(n_in: int = 4, hidden: int = 5, n_out: int = 2) -> int:
+    """Number of weights and biases of an n_in-hidden-n_out network (4-5-2: 37)."""
+    return n_in * hidden + hidden + hidden * n_out + n_out
+
+
+def unpack(genomes: torch.Tensor, n_in: int, hidden: int, n_out: int):
+    """(..., G) genomes -> W1 (..., n_in, H), b1 (..., H), W2 (..., H, n_out), b2 (..., n_out)."""
+    lead = genomes.shape[:-1]
+    i = 0
+    W1 = genomes[..., i : i + n_in * hidden].reshape(*lead, n_in, hidden)
+    i += n_in * hidden
+    b1 = genomes[..., i : i + hidden]
+    i += hidden
+    W2 = genomes[..., i : i + hidden * n_out].reshape(*lead, hidden, n_out)
+    i += hidden * n_out
+    b2 = genomes[..., i : i + n_out]
+    return W1, b1, W2, b2
+
+
+def batched_forward(
+    genomes: torch.Tensor, X: torch.Tensor, hidden: int, n_out: int = 2
+) -> torch.Tensor:
+    """Outputs of M x P networks on the same inputs in one pass.
+
+    genomes (M, P, G), X (n, n_in) normalised -> (M, P, n, n_out) normalised.
+    """
+    W1, b1, W2, b2 = unpack(genomes, X.shape[-1], hidden, n_out)
+    H = torch.tanh(torch.einsum("nd,mpdh->mpnh", X, W1) + b1[:, :, None, :])
+    return torch.einsum("mpnh,mpho->mpno", H, W2) + b2[:, :, None, :]
+
+
+def batched_mse(
+    genomes: torch.Tensor, X: torch.Tensor, Y: torch.Tensor, mask: torch.Tensor, hidden: int
+) -> torch.Tensor:
+    """Training error of every individual of every network, shape (M, P).
+
+    Y (M, n, n_out) normalised targets (per network), mask (M, n) 1 for training samples.
+    """
+    out = batched_forward(genomes, X, hidden, Y.shape[-1])
+    err = ((out - Y[:, None]) ** 2).sum(-1)  # (M, P, n)
+    w = mask[:, None, :]
+    return (err * w).sum(-1) / (w.sum(-1) * Y.shape[-1])
+
+
+def forward_single(
+    genome: torch.Tensor, X: torch.Tensor, hidden: int, n_out: int = 2
+) -> torch.Tensor:
+    """Reference per-individual forward pass (no batching), (n, n_out)."""
+    W1, b1, W2, b2 = unpack(genome, X.shape[-1], hidden, n_out)
+    return torch.tanh(X @ W1 + b1) @ W2 + b2
+
+
+def _to_pm1(v, lo, hi):
+    return 2.0 * (v - lo) / (hi - lo) - 1.0
+
+
+def _from_pm1(v, lo, hi):
+    return lo + (v + 1.0) * 0.5 * (hi - lo)
+
+
+def genetic_search(
+    X: torch.Tensor,
+    Y: torch.Tensor,
+    mask: torch.Tensor,
+    settings: GABPSettings,
+    generator: torch.Generator,
+    progress: Progress | None = None,
+    cancel: Cancel | None = None,
+):
+    """GA over the genomes of M networks at once (in the dtype of X; float32 is ~2.5x faster
+    than float64 here and ample for a fitness ranking).
+
+    Returns (best genomes (M, G), best training error per generation (M, generations + 1));
+    entry 0 is the best of the random initial population, and with elitism the sequence
+    never increases.
+    """
+    M = Y.shape[0]
+    P, G = settings.ga_population, n_weights(X.shape[-1], settings.hidden_neurons, Y.shape[-1])
+    dt = X.dtype
+    pop = (torch.rand((M, P, G), generator=generator, dtype=dt) * 2 - 1) * GENE_INIT
+    fit = batched_mse(pop, X, Y, mask, settings.hidden_neurons)
+    history = [fit.min(dim=1).values]
+    n_child = P - 1
+    n_pairs = (n_child + 1) // 2
+    rows = torch.arange(M)[:, None]
+    for g in range(settings.ga_generations):
+        check_cancel(cancel, "ga", g)
+        best = fit.argmin(dim=1)
+        elite = pop[torch.arange(M), best][:, None, :]
+        # binary tournaments for 2 n_pairs parents
+        a = torch.randint(P, (M, 2 * n_pairs), generator=generator)
+        b = torch.randint(P, (M, 2 * n_pairs), generator=generator)
+        win = torch.where(fit[rows, a] <= fit[rows, b], a, b)
+        parents = pop[rows, win]  # (M, 2 n_pairs, G)
+        p1, p2 = parents[:, 0::2], parents[:, 1::2]
+        alpha = (
+            torch.rand((M, n_pairs, G), generator=generator, dtype=dt) * (1 + 2 * BLEND_EXTENSION)
+            - BLEND_EXTENSION
+        )
+        do_cross = (
+            torch.rand((M, n_pairs, 1), generator=generator, dtype=dt) < settings.ga_crossover
+        )
+        c1 = torch.where(do_cross, alpha * p1 + (1 - alpha) * p2, p1)
+        c2 = torch.where(do_cross, (1 - alpha) * p1 + alpha * p2, p2)
+        children = torch.cat([c1, c2], dim=1)[:, :n_child]
+        sigma = MUTATION_SIGMA * (1.0 - 0.9 * g / max(1, settings.ga_generations))
+        mutate = torch.rand(children.shape, generator=generator, dtype=dt) < settings.ga_mutation
+        idx = mutate.nonzero(as_tuple=True)
+        children = children.index_put(
+            idx, children[idx] + torch.randn(idx[0].shape, generator=generator, dtype=dt) * sigma
+        )
+        children = torch.clamp(children, -GENE_BOUND, GENE_BOUND)
+        pop = torch.cat([elite, children], dim=1)
+        fit = batched_mse(pop, X, Y, mask, settings.hidden_neurons)
+        history.append(fit.min(dim=1).values)
+        if progress is not None:
+            progress("ga", g + 1, (g + 1) / settings.ga_generations)
+    best = fit.argmin(dim=1)
+    return pop[torch.arange(M), best].clone(), torch.stack(history, dim=1)
+
+
+def loss_and_gradient(
+    w: torch.Tensor, X: torch.Tensor, Y: torch.Tensor, mask: torch.Tensor, hidden: int
+):
+    """Per-network training MSE (M,) and its gradient (M, G) by backpropagation, written out
+    for the 2-layer network (equal to torch.autograd's, tested; ~4x faster than autograd
+    at these sizes).  w (M, G), X (n, d), Y (M, n, n_out), mask (M, n)."""
+    n_out = Y.shape[-1]
+    W1, b1, W2, b2 = unpack(w, X.shape[-1], hidden, n_out)
+    H = torch.tanh(torch.einsum("nd,mdh->mnh", X, W1) + b1[:, None, :])
+    out = torch.bmm(H, W2) + b2[:, None, :]
+    cnt = mask.sum(-1) * n_out  # (M,)
+    r = (out - Y) * mask[:, :, None]
+    loss = (r * r).sum((-1, -2)) / cnt
+    dout = 2.0 * r / cnt[:, None, None]  # (M, n, n_out)
+    gW2 = torch.bmm(H.transpose(1, 2), dout)
+    gb2 = dout.sum(1)
+    dZ = torch.bmm(dout, W2.transpose(1, 2)) * (1.0 - H * H)
+    gW1 = torch.einsum("nd,mnh->mdh", X, dZ)
+    gb1 = dZ.sum(1)
+    grad = torch.cat([gW1.reshape(len(w), -1), gb1, gW2.reshape(len(w), -1), gb2], dim=1)
+    return loss, grad
+
+
+ADAM_BETAS = (0.9, 0.999)
+ADAM_EPS = 1e-8
+
+
+def backpropagate(
+    genomes: torch.Tensor,
+    X: torch.Tensor,
+    Y: torch.Tensor,
+    mask: torch.Tensor,
+    settings: GABPSettings,
+    progress: Progress | None = None,
+    cancel: Cancel | None = None,
+):
+    """Full-batch training of M networks from their genomes (M, G).
+
+    ``adam``: the update of torch.optim.Adam with its defaults (betas 0.9/0.999, eps 1e-8,
+    no weight decay, bias-corrected), written out elementwise (the same numbers; it avoids
+    torch.optim's ~1.2 s first-use import of torch._dynamo). ``sgd``: w -= lr * grad.
+    Returns (trained genomes (M, G), loss per epoch (M, epochs + 1), entry 0 = the start)."""
+    if settings.bp_optimizer not in ("adam", "sgd"):
+        raise ValueError(f"bp_optimizer must be adam or sgd, got {settings.bp_optimizer!r}")
+    w = genomes.detach().clone()
+    m = torch.zeros_like(w)
+    v = torch.zeros_like(w)
+    b1, b2 = ADAM_BETAS
+    lr = settings.learning_rate
+    history = []
+    step = max(1, settings.bp_epochs // 100)
+    for epoch in range(settings.bp_epochs):
+        check_cancel(cancel, "bp", epoch)
+        loss, grad = loss_and_gradient(w, X, Y, mask, settings.hidden_neurons)
+        history.append(loss)
+        if settings.bp_optimizer == "sgd":
+            w -= lr * grad
+        else:
+            t = epoch + 1
+            m.mul_(b1).add_(grad, alpha=1 - b1)
+            v.mul_(b2).addcmul_(grad, grad, value=1 - b2)
+            denom = (v.sqrt() / math.sqrt(1 - b2**t)).add_(ADAM_EPS)
+            w.addcdiv_(m, denom, value=-lr / (1 - b1**t))
+        if progress is not None and ((epoch + 1) % step == 0 or epoch + 1 == settings.bp_epochs):
+            progress("bp", epoch + 1, (epoch + 1) / settings.bp_epochs)
+    history.append(loss_and_gradient(w, X, Y, mask, settings.hidden_neurons)[0])
+    return w, torch.stack(history, dim=1)
+
+
+class GABPNetworks:
+    """M trained GA-BP networks (cross-validation folds, seeds, or just one)."""
+
+    def __init__(
+        self,
+        genomes: torch.Tensor,
+        x_lo,
+        x_hi,
+        y_lo,
+        y_hi,
+        hidden: int,
+        ga_history=None,
+        bp_history=None,
+    ):
+        self.genomes = genomes.detach()
+        self.x_lo, self.x_hi = np.asarray(x_lo, float), np.asarray(x_hi, float)
+        self.y_lo, self.y_hi = np.asarray(y_lo, float), np.asarray(y_hi, float)  # (M, n_out)
+        self.hidden = hidden
+        self.ga_history = ga_history  # (M, generations + 1) normalised training MSE
+        self.bp_history = bp_history  # (M, epochs + 1)
+
+    def predict_all(self, X) -> np.ndarray:
+        """(M, n, n_out) physical-unit predictions of every network."""
+        Xn = torch.as_tensor(
+            _to_pm1(np.atleast_2d(np.asarray(X, float)), self.x_lo, self.x_hi),
+            dtype=self.genomes.dtype,
+        )
+        with torch.no_grad():
+            out = batched_forward(self.genomes[:, None, :], Xn, self.hidden, self.y_lo.shape[-1])
+            out = out[:, 0].numpy()
+        return _from_pm1(out, self.y_lo[:, None, :], self.y_hi[:, None, :])
+
+    def predict(self, X) -> np.ndarray:
+        """(n, n_out) predictions of the first network."""
+        return self.predict_all(X)[0]
+
+
+def train_gabp(
+    X,
+    Y,
+    bounds,
+    settings: GABPSettings | None = None,
+    seed: int = 0,
+    masks=None,
+    progress: Progress | None = None,
+    cancel: Cancel | None = None,
+) -> GABPNetworks:
+    """Train M GA-BP networks on (X (n, d) paper units, Y (n, n_out) outputs).
+
+    masks (M, n) of 0/1 selects each network's training samples (default: one network on
+    all). bounds = (lower (4,), upper (4,)) of the inputs. Deterministic for a seed (torch
+    generator; GA in float32, BP in float64; set torch's thread count outside).
+    """
+    settings = settings or GABPSettings()
+    X = np.atleast_2d(np.asarray(X, float))
+    Y = np.atleast_2d(np.asarray(Y, float))
+    masks = np.ones((1, len(X))) if masks is None else np.atleast_2d(np.asarray(masks, float))
+    x_lo, x_hi = (np.asarray(b, float) for b in bounds)
+    big = np.where(masks[:, :, None] > 0, Y[None], np.inf)
+    small = np.where(masks[:, :, None] > 0, Y[None], -np.inf)
+    y_lo, y_hi = big.min(axis=1), small.max(axis=1)  # (M, n_out)
+    span = y_hi - y_lo
+    pad = np.where(span > 0, 0.0, np.maximum(1e-6, 1e-6 * np.abs(y_lo)))
+    y_lo, y_hi = y_lo - pad, y_hi + pad
+    gen = torch.Generator().manual_seed(int(seed))
+    Xn = _to_pm1(X, x_lo, x_hi)
+    Yn = _to_pm1(Y[None], y_lo[:, None, :], y_hi[:, None, :])
+    # GA in float32 (fitness ranking), BP and the final model in float64
+    f32, f64 = torch.float32, torch.float64
+    g0, ga_hist = genetic_search(
+        torch.as_tensor(Xn, dtype=f32),
+        torch.as_tensor(Yn, dtype=f32),
+        torch.as_tensor(masks, dtype=f32),
+        settings,
+        gen,
+        progress,
+        cancel,
+    )
+    w, bp_hist = backpropagate(
+        g0.to(f64),
+        torch.as_tensor(Xn, dtype=f64),
+        torch.as_tensor(Yn, dtype=f64),
+        torch.as_tensor(masks, dtype=f64),
+        settings,
+        progress,
+        cancel,
+    )
+    return GABPNetworks(
+        w, x_lo, x_hi, y_lo, y_hi, settings.hidden_neurons, ga_hist.numpy(), bp_hist.numpy()
+    )
+
+
+def _phase(progress: Progress | None, lo: float, hi: float) -> Progress | None:
+    """Maps a training run's per-phase progress (ga 0..1, then bp 0..1) onto [lo, hi]."""
+    if progress is None:
+        return None
+
+    def report(stage, gen, frac):
+        part = 0.5 * frac if stage == "ga" else 0.5 + 0.5 * frac
+        progress(stage, gen, lo + (hi - lo) * part)
+
+    return report
+
+
+@register_surrogate
+class GABPSurrogate(Surrogate):
+    """One GA-BP network (the first of `networks`) behind the surrogate protocol."""
+
+    name = "gabp"
+    summary = "the paper's GA-BP network"
+    settings = tuple(GABP_SETTINGS.values())
+    seed_stream = "torch"
+
+    def __init__(self, settings, bounds, seed: int = 0) -> None:
+        self.gabp = settings
+        self.bounds = tuple(np.asarray(b, float) for b in bounds)
+        self.seed = int(seed)
+        self.networks: GABPNetworks | None = None
+
+    @classmethod
+    def create(cls, settings: Mapping, bounds, seed: int) -> GABPSurrogate:
+        return cls(GABPSettings.from_settings(settings), bounds, seed)
+
+    def fit(self, X, Y, progress=None, cancel=None) -> GABPSurrogate:
+        self.networks = train_gabp(X, Y, self.bounds, self.gabp, self.seed, None, progress, cancel)
+        return self
+
+    def predict(self, X, return_std: bool = False):
+        if return_std:
+            raise ValueError("a GA-BP network gives no predictive standard deviation")
+        return self.networks.predict(X)
+
+    @classmethod
+    def check_settings(cls, s: Mapping, n_train_max: int, models: int) -> None:
+        h = s["hidden_neurons"]
+        el = models * s["ga_population"] * n_train_max * max(h, 2)
+        if el > MAX_TENSOR_ELEMENTS:
+            raise ValueError(
+                f"the GA's batched tensor would hold {el:.3g} elements (networks "
+                f"{models} x population {s['ga_population']} x samples "
+                f"{n_train_max} x hidden {h}); the limit is "
+                f"{MAX_TENSOR_ELEMENTS:.0e}: lower accuracy_seeds, cv_repeats, "
+                "ga_population or samples"
+            )
+        if el * s["ga_generations"] > MAX_GA_WORK:
+            raise ValueError(
+                f"GA work {el * s['ga_generations']:.3g} exceeds {MAX_GA_WORK:.0e} "
+                "(population x generations x networks x samples too large)"
+            )
+        bp = models * n_train_max * h * s["bp_epochs"]
+        if bp > MAX_BP_WORK:
+            raise ValueError(
+                f"BP work {bp:.3g} exceeds {MAX_BP_WORK:.0e} (epochs x networks "
+                "x samples too large)"
+            )
+
+    @classmethod
+    def describe(cls, s: Mapping, n_in: int, n_out: int) -> dict:
+        h = s["hidden_neurons"]
+        return {"network": {"layers": [n_in, h, n_out], "weights": n_weights(n_in, h, n_out)}}
+
+    @classmethod
+    def assess(cls, settings, bounds, X, Y, seed, plan: AssessPlan, progress=None, cancel=None):
+        """The protocol of `Surrogate.assess` with every network of the assessment trained
+        in one batch: the model with `seed`, the runs' networks (per run: one per CV fold
+        and repeat, one on all samples) with seed + 1."""
+        X, Y = np.asarray(X, float), np.asarray(Y, float)
+        n = len(X)
+        batch = plan.runs * (plan.folds * plan.repeats + 1)
+        share = 1.0 / (1 + batch) if batch else 1.0
+        model = cls.create(settings, bounds, seed).fit(X, Y, _phase(progress, 0.0, share), cancel)
+        report = initial_report(model, X, Y, plan)
+        if plan.runs == 0:
+            return model, report
+        test = kfold_masks(n, plan.folds, plan.repeats, plan.rng)
+        per_run = np.vstack([np.ones((1, n)), (~test).reshape(-1, n).astype(float)])
+        nets = train_gabp(
+            X,
+            Y,
+            model.bounds,
+            model.gabp,
+            seed + 1,
+            np.tile(per_run, (plan.runs, 1)),
+            _phase(progress, share, 1.0),
+            cancel,
+        )
+        P = nets.predict_all(X)  # (M, n, n_out)
+        k = len(per_run)
+        cv_runs = []
+        for s in range(plan.runs):
+            reps = []
+            for r in range(plan.repeats):
+                block = P[s * k + 1 : (s + 1) * k].reshape(plan.repeats, plan.folds, n, -1)
+                oof = np.einsum("kn,knj->nj", test[r].astype(float), block[r])
+                reps.append(output_metrics(Y, oof, plan.names))
+            if reps:
+                cv_runs.append(mean_over_repeats(reps))
+        report["cv"] = summarize_metrics(cv_runs) if cv_runs else None
+        if plan.has_holdout:
+            Ph = nets.predict_all(plan.X_hold)
+            report["holdout"] = summarize_metrics(
+                [output_metrics(plan.Y_hold, Ph[s * k], plan.names) for s in range(plan.runs)]
+            )
+        return model, report
