@@ -119,6 +119,8 @@ def run_nsga2(
         if progress is not None:
             progress(gen, gen / n_gen)
     res = algo.result()
+    if res.X is None:  # no feasible design found
+        return np.zeros((0, problem.n_var)), np.zeros((0, problem.n_obj))
     X, F = np.atleast_2d(res.X), np.atleast_2d(res.F)
     order = np.argsort(F[:, 0], kind="stable")
     return X[order], F[order]

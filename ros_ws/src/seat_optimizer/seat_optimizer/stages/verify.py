@@ -34,7 +34,7 @@ def verify(ctx: RunContext, proposals: Proposals, pool: Pool) -> Verified:
     with ctx.timed("verification"):
         pick = spread_subset(proposals.F, cfg.verify_points)
         chosen = None
-        if cfg.decide_on == "predicted":
+        if cfg.decide_on == "predicted" and len(proposals.F):
             choice = select(proposals.F, cfg.decision, ctx.asf_weights)
             if choice not in pick:
                 pick = np.append(pick, choice)
