@@ -538,3 +538,15 @@ def test_config_is_an_immutable_validated_mapping():
     import pickle
 
     assert pickle.loads(pickle.dumps(cfg)) == cfg
+
+
+def test_docs_list_every_optimizer_setting():
+    doc = (Path(__file__).resolve().parents[1] / "docs/interfaces.md").read_text()
+    head = "### Parameters: optimization (also the keys of `optimize --config YAML`)\n\n"
+    start = doc.index(head) + len(head)
+    rows = doc[start : doc.index("\n\n", start)].split("\n")[2:]
+    cells = [[c.strip() for c in r.strip("|").split("|")] for r in rows]
+    assert [c[0].strip("`") for c in cells] == list(pl.OPTIMIZER_SETTINGS)
+    for c in cells:
+        spec = pl.OPTIMIZER_SETTINGS[c[0].strip("`")]
+        assert (c[1], c[2], c[4]) == (str(spec.default), spec.unit, spec.description)

@@ -18,56 +18,57 @@ from .problems import Problem, build_problem
 REFERENCE_SEED = 20240611  # the reference front is the same for every run seed
 
 
-class SurrogateProblem(PymooProblem):
-    """pymoo Problem on a surrogate's predictions of a problem's outputs (objectives, and
-    the constraints as g <= 0)."""
+class _OutputsProblem(PymooProblem):
+    """pymoo Problem of a problem's outputs: objectives as F, constraints as G (g <= 0)."""
+
+    def __init__(self, problem: Problem):
+        super().__init__(
+            n_var=problem.space.n_var,
+            n_obj=problem.n_obj,
+            n_ieq_constr=len(problem.constraints),
+            xl=problem.space.xl,
+            xu=problem.space.xu,
+        )
+        self.problem = problem
+        self.n_evaluated = 0
+
+    def _outputs(self, X) -> np.ndarray:
+        raise NotImplementedError
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        P = np.asarray(self._outputs(X), float)
+        self.n_evaluated += len(X)
+        out["F"] = P[:, : self.problem.n_obj]
+        if self.problem.constraints:
+            out["G"] = self.problem.violations(P)
+
+
+class SurrogateProblem(_OutputsProblem):
+    """NSGA-II on a surrogate's predictions of the problem's outputs."""
 
     def __init__(self, problem: Problem, surrogate):
-        super().__init__(
-            n_var=problem.space.n_var,
-            n_obj=problem.n_obj,
-            n_ieq_constr=len(problem.constraints),
-            xl=problem.space.xl,
-            xu=problem.space.xu,
-        )
-        self.problem = problem
+        super().__init__(problem)
         self.surrogate = surrogate
-        self.n_evaluated = 0
 
-    def _evaluate(self, X, out, *args, **kwargs):
-        self.n_evaluated += len(X)
-        P = np.asarray(self.surrogate.predict(X), float)
-        out["F"] = P[:, : self.problem.n_obj]
-        if self.problem.constraints:
-            out["G"] = self.problem.violations(P)
+    def _outputs(self, X) -> np.ndarray:
+        return self.surrogate.predict(X)
 
 
-class TrueModelProblem(PymooProblem):
-    """pymoo Problem on the true model: the problem's vectorised evaluation where it has
-    one, else through `evaluator` (a TrueModelEvaluator)."""
+class TrueModelProblem(_OutputsProblem):
+    """NSGA-II on the true model: the problem's vectorised evaluation where it has one,
+    else through `evaluator` (a TrueModelEvaluator)."""
 
     def __init__(self, problem: Problem, evaluator=None):
-        super().__init__(
-            n_var=problem.space.n_var,
-            n_obj=problem.n_obj,
-            n_ieq_constr=len(problem.constraints),
-            xl=problem.space.xl,
-            xu=problem.space.xu,
-        )
-        self.problem = problem
+        super().__init__(problem)
         self.evaluator = evaluator
-        self.n_evaluated = 0
 
-    def _evaluate(self, X, out, *args, **kwargs):
+    def _outputs(self, X) -> np.ndarray:
         P = self.problem.evaluate_batch(X)
-        if P is None:
-            if self.evaluator is None:
-                raise ValueError(f"problem {self.problem.name!r} has no vectorised true model")
-            P = self.evaluator(X)
-        self.n_evaluated += len(X)
-        out["F"] = P[:, : self.problem.n_obj]
-        if self.problem.constraints:
-            out["G"] = self.problem.violations(P)
+        if P is not None:
+            return P
+        if self.evaluator is None:
+            raise ValueError(f"problem {self.problem.name!r} has no vectorised true model")
+        return self.evaluator(X)
 
 
 def nsga_settings(s: Mapping, population: int | None = None, generations: int | None = None):

@@ -96,7 +96,7 @@ _RUN = (
         2,
         "-",
         "processes for true-model evaluations in coulomb mode (linear "
-        "modes always run serially: 0.4 ms per design does not pay for a pool)",
+        "modes always run serially: a design costs less than starting a pool)",
         1,
         64,
     ),

@@ -160,8 +160,8 @@ def genetic_search(
     progress: Progress | None = None,
     cancel: Cancel | None = None,
 ):
-    """GA over the genomes of M networks at once (in the dtype of X; float32 is ~2.5x faster
-    than float64 here and ample for a fitness ranking).
+    """GA over the genomes of M networks at once, in the dtype of X (float32 is faster and
+    ample for a fitness ranking).
 
     Returns (best genomes (M, G), best training error per generation (M, generations + 1));
     entry 0 is the best of the random initial population, and with elitism the sequence
@@ -216,8 +216,8 @@ def loss_and_gradient(
     w: torch.Tensor, X: torch.Tensor, Y: torch.Tensor, mask: torch.Tensor, hidden: int
 ):
     """Per-network training MSE (M,) and its gradient (M, G) by backpropagation, written out
-    for the 2-layer network (equal to torch.autograd's, tested; ~4x faster than autograd
-    at these sizes).  w (M, G), X (n, d), Y (M, n, n_out), mask (M, n)."""
+    for the 2-layer network (equal to torch.autograd's, tested; faster than autograd at
+    these sizes).  w (M, G), X (n, d), Y (M, n, n_out), mask (M, n)."""
     n_out = Y.shape[-1]
     W1, b1, W2, b2 = unpack(w, X.shape[-1], hidden, n_out)
     H = torch.tanh(torch.einsum("nd,mdh->mnh", X, W1) + b1[:, None, :])
@@ -251,8 +251,8 @@ def backpropagate(
     """Full-batch training of M networks from their genomes (M, G).
 
     ``adam``: the update of torch.optim.Adam with its defaults (betas 0.9/0.999, eps 1e-8,
-    no weight decay, bias-corrected), written out elementwise (the same numbers; it avoids
-    torch.optim's ~1.2 s first-use import of torch._dynamo). ``sgd``: w -= lr * grad.
+    no weight decay, bias-corrected), written out elementwise (the same numbers, without
+    torch.optim's slow first-use import of torch._dynamo). ``sgd``: w -= lr * grad.
     Returns (trained genomes (M, G), loss per epoch (M, epochs + 1), entry 0 = the start)."""
     if settings.bp_optimizer not in ("adam", "sgd"):
         raise ValueError(f"bp_optimizer must be adam or sgd, got {settings.bp_optimizer!r}")
