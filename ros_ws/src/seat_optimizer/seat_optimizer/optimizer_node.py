@@ -1,48 +1,9 @@
-"""`optimizer` node: the GA-BP surrogate + NSGA-II pipeline behind ROS 2 services.
+"""`optimizer` node: the optimization pipeline behind the `optimize`, `cancel` and `apply`
+services (std_srvs/Trigger), with progress, result, Pareto front and /diagnostics topics.
 
-Thin ROS shell over seat_optimizer.pipeline (the same core `optimize` runs): it declares
-every pipeline.OPTIMIZER_SETTINGS entry as a parameter (same names, units, ranges, choices),
-validates changes with the core's checks and runs `pipeline.run_optimization` on request.
-
-Services (relative to the node namespace, default /seat: /seat/optimize, ...), std_srvs/Trigger:
-  optimize  runs one optimization with the node's current parameters (a snapshot taken at
-            the call) and answers when it is done: success true, `message` = the result JSON
-            (INTERFACES.md schema). success false at once with "busy: ..." while another
-            run is going on, "cancelled: ..." when `cancel` stopped it, or the core's reason
-            (e.g. "misconfigured: cannot read params file ...").
-  cancel    stops a running optimization within one generation / epoch / design (the core
-            polls it) and answers once it has stopped (at most CANCEL_WAIT_S); success false
-            when nothing runs.
-  apply     pushes the last result's selected design (K1, C1, K2, C2; paper units in the
-            JSON times 1000 = SI) to `<simulator_node>/set_parameters`
-            (rcl_interfaces/srv/SetParameters, one request with the four parameters).
-            success only if the simulator accepted every one (its reasons otherwise); false
-            with a reason when there is no result yet or the service does not come up or
-            answer within apply_timeout_s.
-
-Topics (relative to the namespace):
-  optimizer/progress      diagnostic_msgs/DiagnosticArray: stage, generation, fraction
-                          (+ state, run, elapsed_s) as KeyValues; at most progress_rate_hz
-                          within a stage, the first report of every stage at once, and
-                          always the final state (done / cancelled / failed).
-  optimizer/result        std_msgs/String, the result JSON       } reliable, transient
-  optimizer/pareto_front  std_msgs/Float64MultiArray             } local, depth 1: late
-                          dim[0] "quantity" (6 rows K1, C1, K2, C2 [N/m, N s/m], tr [1],
-                          f_hz [Hz]), dim[1] "design" (n), data row-major (row stride n)
-  /diagnostics            status "seat_optimizer: optimizer": idle / running / last result
-                          summary, every diagnostics_period_s and at every state change.
-
-The result JSON is the core's, plus `sample_points` (the LHS samples with their true tr and
-f_hz, paper units; the core's `sample_designs` under the name the demo reads) when missing.
-
-Threads: run under a MultiThreadedExecutor (4 threads). `optimize` is in a reentrant
-callback group of its own: the first call runs the pipeline in its callback thread (it
-blocks that one thread), a concurrent call gets another thread and answers "busy" at once
-(a mutually exclusive group would queue it until the run ended). cancel, apply and the
-SetParameters client are in a second, reentrant group, so apply can wait for the
-simulator's answer (completed by another executor thread) and cancel stays responsive
-during a run; the parameter services and timers stay in the node's default group. The
-pipeline's progress callback publishes from the run's thread.
+A thin ROS shell over seat_optimizer.pipeline (the core `optimize` runs): every setting of
+the optimizer's table is a parameter, checked by the core. Services, topics and threads:
+docs/optimizer.md and docs/interfaces.md.
 """
 
 from __future__ import annotations
@@ -55,15 +16,13 @@ import threading
 import time
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rcl_interfaces.msg import Parameter as ParameterMsg
-from rcl_interfaces.msg import ParameterType, ParameterValue, SetParametersResult
-from rcl_interfaces.srv import SetParameters
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.callback_groups import ReentrantCallbackGroup
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-from std_msgs.msg import Float64MultiArray, MultiArrayDimension, String
+from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
 
 from seat_common.ros import (
@@ -79,18 +38,23 @@ from seat_common.topics import DEFAULT_NAMESPACE
 from . import pipeline
 from .cli_optimize import complete_result
 from .pipeline import OPTIMIZER_SETTINGS, OptimizationCancelled, OptimizerConfig
-from .space import DESIGN_KEYS, DESIGN_VARIABLES, SI_PER_PAPER_UNIT
+from .result_messages import (
+    fmt,
+    pareto_front_message,
+    result_summary,
+    result_values,
+    selected_si,
+)
+from .set_parameters import ParameterPusher
 
 NODE_NAME = "optimizer"
 STATUS_NAME = "seat_optimizer: optimizer"
 PROGRESS_TOPIC = "optimizer/progress"
 RESULT_TOPIC = "optimizer/result"
 FRONT_TOPIC = "optimizer/pareto_front"
-FRONT_ROWS = ("K1", "C1", "K2", "C2", "tr", "f_hz")
 CANCEL_WAIT_S = 5.0  # cancel answers once the run stopped, or after this long
 SHUTDOWN_WAIT_S = 2.0  # destroy_node waits this long for a cancelled run to stop
 EXECUTOR_THREADS = 4
-APPLY_RETRY_S = 2.0  # apply sends set_parameters again after this long without an answer
 
 NODE_SETTINGS: dict[str, SettingSpec] = {
     s.name: s
@@ -133,37 +97,6 @@ def _one_line(text) -> str:
     return " ".join(str(text).split())
 
 
-def selected_si(result: dict | None) -> dict[str, float] | None:
-    """K1, C1, K2, C2 [N/m, N s/m] of the result's selected design (None if there is none)."""
-    sel = (result or {}).get("selected")
-    if not sel or not sel.get("params"):
-        return None
-    params = sel["params"]
-    return {
-        var: float(params[key]) * SI_PER_PAPER_UNIT
-        for var, key in zip(DESIGN_VARIABLES, DESIGN_KEYS)
-    }
-
-
-def pareto_front_message(result: dict) -> Float64MultiArray:
-    """The 6 x n front: rows K1, C1, K2, C2 (SI), tr, f_hz; NaN for a missing value."""
-    front = result.get("pareto_front") or []
-    n = len(front)
-    rows = []
-    for key in DESIGN_KEYS:
-        rows.append([float(p[key]) * SI_PER_PAPER_UNIT for p in front])
-    for key in ("tr", "f_hz"):
-        rows.append([math.nan if p.get(key) is None else float(p[key]) for p in front])
-    msg = Float64MultiArray()
-    msg.layout.dim = [
-        MultiArrayDimension(label="quantity", size=len(FRONT_ROWS), stride=len(FRONT_ROWS) * n),
-        MultiArrayDimension(label="design", size=n, stride=n),
-    ]
-    msg.layout.data_offset = 0
-    msg.data = [v for row in rows for v in row]
-    return msg
-
-
 def latched_qos() -> QoSProfile:
     return QoSProfile(
         depth=1,
@@ -171,16 +104,6 @@ def latched_qos() -> QoSProfile:
         reliability=ReliabilityPolicy.RELIABLE,
         durability=DurabilityPolicy.TRANSIENT_LOCAL,
     )
-
-
-def _fmt(value) -> str:
-    if value is None:
-        return "n/a"
-    if isinstance(value, bool):
-        return str(value).lower()
-    if isinstance(value, float):
-        return f"{value:.6g}" if math.isfinite(value) else "n/a"
-    return str(value)
 
 
 class OptimizerNode(Node):
@@ -209,10 +132,10 @@ class OptimizerNode(Node):
         self._last_run_s = math.nan
         self._last_applied = ""
         self._counts = {"runs": 0, "completed": 0, "cancelled": 0, "failed": 0, "busy": 0}
-        self._param_clients: dict[str, object] = {}  # service -> SetParameters client
 
         self._optimize_group = ReentrantCallbackGroup()
         self._service_group = ReentrantCallbackGroup()
+        self._pusher = ParameterPusher(self, self._service_group)
         latched = latched_qos()
         self._pub_progress = self.create_publisher(DiagnosticArray, PROGRESS_TOPIC, 10)
         self._pub_result = self.create_publisher(String, RESULT_TOPIC, latched)
@@ -371,7 +294,7 @@ class OptimizerNode(Node):
             if outcome == "done":
                 self._publish(self._pub_result, String(data=message))
                 self._publish(self._pub_front, pareto_front_message(result))
-                self._log("info", f"run {run}: done in {elapsed:.2f} s: {self._summary(result)}")
+                self._log("info", f"run {run}: done in {elapsed:.2f} s: {result_summary(result)}")
             else:
                 self._log("info" if outcome == "cancelled" else "warning", f"run {run}: {message}")
             self._publish_progress(outcome, force=True)
@@ -458,33 +381,6 @@ class OptimizerNode(Node):
         return response
 
     # ------------------------------------------------------------------ apply
-    def _client(self, service: str):
-        client = self._param_clients.get(service)
-        if client is None:
-            client = self.create_client(SetParameters, service, callback_group=self._service_group)
-            self._param_clients[service] = client
-        return client
-
-    def _request_until(self, client, request, deadline: float):
-        """Send a request, again every APPLY_RETRY_S without an answer, until the deadline.
-
-        Setting the same parameters twice has the same effect as once, and DDS may drop a
-        reply when the server has not yet matched this (new) client's reader.
-        """
-        while True:
-            done = threading.Event()
-            future = client.call_async(request)
-            future.add_done_callback(lambda _f, ev=done: ev.set())
-            remaining = deadline - time.monotonic()
-            if done.wait(max(0.0, min(APPLY_RETRY_S, remaining))):
-                return future.result()
-            client.remove_pending_request(future)
-            if remaining <= APPLY_RETRY_S or not self.context.ok():
-                return None
-            self.get_logger().warning(
-                f"apply: no answer from {client.srv_name} in {APPLY_RETRY_S:g} s: asking again"
-            )
-
     def _on_apply(self, request, response):
         try:
             return self._apply(response)
@@ -507,48 +403,18 @@ class OptimizerNode(Node):
             response.message = "the last result has no selected design (empty verified front)"
             return response
         service = self._set_parameters_service(node_values["simulator_node"])
-        timeout = node_values["apply_timeout_s"]
-        client = self._client(service)
-        deadline = time.monotonic() + timeout
-        while not client.service_is_ready():
-            if time.monotonic() >= deadline or not self.context.ok():
-                response.message = f"{service} is not available (waited {timeout:g} s)"
-                return response
-            time.sleep(0.02)
-        req = SetParameters.Request()
-        req.parameters = [
-            ParameterMsg(
-                name=name,
-                value=ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=value),
-            )
-            for name, value in design.items()
-        ]
-        answer = self._request_until(client, req, deadline)
-        if answer is None:
-            response.message = f"{service} did not answer within {timeout:g} s"
+        ok, reason = self._pusher.push(service, design, node_values["apply_timeout_s"])
+        if not ok:
+            response.message = reason
+            self.get_logger().warning(f"apply: {reason}")
             return response
-        if answer is None or len(answer.results) != len(design):
-            response.message = f"{service} gave an unexpected answer"
-            return response
-        refused = [
-            f"{name}: {r.reason or 'refused'}"
-            for name, r in zip(design, answer.results)
-            if not r.successful
-        ]
         values = ", ".join(f"{k}={v:.6g}" for k, v in design.items())
-        if refused:
-            response.message = (
-                f"{service} refused {len(refused)} of {len(design)} "
-                f"parameters ({values}): " + "; ".join(refused)
-            )
-            self.get_logger().warning(f"apply: {response.message}")
-            return response
         sim = result["selected"].get("simulated") or {}
         response.success = True
         target = service.removesuffix("/set_parameters")
         response.message = (
             f"applied to {target}: {values} (K in N/m, C in N s/m; simulated "
-            f"TR {_fmt(sim.get('tr'))} at {_fmt(sim.get('f_hz'))} Hz)"
+            f"TR {fmt(sim.get('tr'))} at {fmt(sim.get('f_hz'))} Hz)"
         )
         with self._lock:
             self._last_applied = f"{target}: {values}"
@@ -557,17 +423,6 @@ class OptimizerNode(Node):
         return response
 
     # ------------------------------------------------------------------ diagnostics
-    @staticmethod
-    def _summary(result: dict) -> str:
-        sel = result.get("selected") or {}
-        sim = sel.get("simulated") or {}
-        base = result.get("baseline") or {}
-        return (
-            f"selected TR {_fmt(sim.get('tr'))} at {_fmt(sim.get('f_hz'))} Hz (baseline "
-            f"TR {_fmt(base.get('tr'))} at {_fmt(base.get('f_hz'))} Hz), "
-            f"{len(result.get('pareto_front') or [])} front designs"
-        )
-
     def diagnostic_values(self) -> tuple[int, str, dict]:
         with self._lock:
             running, p = self._running, dict(self._progress)
@@ -589,6 +444,7 @@ class OptimizerNode(Node):
             "last_error": error or "none",
             "run_time_s" if running else "last_run_s": elapsed,
             "seed": config.seed,
+            "problem": config.problem,
             "surrogate": config.surrogate,
             "samples_setting": config.samples,
             "friction": config.friction,
@@ -596,18 +452,7 @@ class OptimizerNode(Node):
             "last_applied": applied or "none",
         }
         if result is not None:
-            sel = result.get("selected") or {}
-            for key, v in (sel.get("params") or {}).items():
-                values[f"selected_{key}"] = v
-            for key in ("tr", "f_hz"):
-                values[f"selected_{key}"] = (sel.get("simulated") or {}).get(key)
-                values[f"selected_predicted_{key}"] = (sel.get("predicted") or {}).get(key)
-                values[f"baseline_{key}"] = (result.get("baseline") or {}).get(key)
-                red = (result.get("baseline") or {}).get("reduction_pct") or {}
-                values[f"reduction_{key}_pct"] = (red.get("vs_baseline") or {}).get(key)
-            values["front_designs"] = len(result.get("pareto_front") or [])
-            values["hypervolume_verified"] = (result.get("hypervolume") or {}).get("verified")
-            values["result_time_s"] = (result.get("timing_s") or {}).get("total")
+            values.update(result_values(result))
         if running:
             level, message = (
                 DiagnosticStatus.OK,
@@ -625,8 +470,8 @@ class OptimizerNode(Node):
                 ),
             )
         else:
-            level, message = DiagnosticStatus.OK, "idle; last result: " + self._summary(result)
-        return level, message, {k: _fmt(v) for k, v in values.items()}
+            level, message = DiagnosticStatus.OK, "idle; last result: " + result_summary(result)
+        return level, message, {k: fmt(v) for k, v in values.items()}
 
     def _publish_diagnostics(self) -> None:
         if not self.context.ok():
