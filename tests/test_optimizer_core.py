@@ -517,6 +517,8 @@ def test_presets_are_named_override_sets():
     changed = {k for k, v in imp.items() if v != pl.OptimizerConfig()[k]}
     assert changed == set(config.PRESETS["improved"]) - {"gp_kernel"} | {"seed"}
     assert pl.OptimizerConfig.preset("paper") == pl.OptimizerConfig()
+    for name in config.PRESETS:  # every preset is valid against the table
+        pl.OptimizerConfig.preset(name)
     # 20 LHS samples + 6 rounds x 5 infill + 30 verified = the paper's 80 true simulations
     assert imp.samples + imp.infill_rounds * imp.infill_points + imp.verify_points == 80
     with pytest.raises(ValueError, match="unknown preset"):

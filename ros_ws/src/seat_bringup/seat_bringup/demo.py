@@ -35,7 +35,7 @@ from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
 from seat_common.cli import CliParser, print_error
-from seat_optimizer.config import PRESETS
+from seat_optimizer.presets import PRESETS
 
 from . import report
 

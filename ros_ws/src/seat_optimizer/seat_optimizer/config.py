@@ -5,33 +5,14 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
 from pathlib import Path
-from types import MappingProxyType
 from typing import Any
 
 from seat_common.params_file import is_params_document, load_yaml, node_sections, parameters_for
 
+from .presets import IMPROVED_OVERRIDES, PRESETS
 from .settings import check_settings, default_settings
 
 __all__ = ["IMPROVED_OVERRIDES", "PRESETS", "OptimizerConfig", "load_config_file"]
-
-# the improved pipeline at the paper's budget of true simulations (30 samples + 50 verified):
-# 20 LHS samples + 6 rounds x 5 infill + 30 verified = 80
-PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
-    {
-        "paper": MappingProxyType({}),
-        "improved": MappingProxyType(
-            {
-                "surrogate": "gp",
-                "gp_kernel": "matern32",
-                "samples": 20,
-                "infill_rounds": 6,
-                "infill_points": 5,
-                "verify_points": 30,
-            }
-        ),
-    }
-)
-IMPROVED_OVERRIDES = PRESETS["improved"]
 
 
 class OptimizerConfig(Mapping[str, Any]):
