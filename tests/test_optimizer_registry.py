@@ -192,3 +192,29 @@ def test_constraint_reports_whether_it_is_active():
     np.testing.assert_array_equal(low.violation([9.0, 11.0]), [1.0, -1.0])
     with pytest.raises(ValueError, match="sense"):
         Constraint(SAG, 1.0, "<")
+
+
+def test_limits_on_one_quantity_and_on_an_objective():
+    TR = PaperProblem.objectives[0]
+
+    @dataclass(frozen=True)
+    class Banded(SagLimitedProblem):
+        @property
+        def constraints(self):
+            return (
+                Constraint(SAG, 25.0, "<="),
+                Constraint(SAG, 5.0, ">="),
+                Constraint(TR, 3.0, "<="),
+            )
+
+    cfg = pl.OptimizerConfig.from_mapping({"problem": "paper"})
+    paper = PaperProblem.from_settings(cfg)
+    problem = Banded(paper.model, paper.space, 25.0)
+    assert problem.output_names == ("tr", "f_hz", "sag_mm")  # each quantity once
+    Y = np.array([[1.2, 1.0, 20.0], [1.2, 1.0, 30.0], [3.5, 1.0, 20.0], [1.2, 1.0, 4.0]])
+    np.testing.assert_array_equal(
+        problem.violations(Y),
+        [[-5.0, -15.0, -1.8], [5.0, -25.0, -1.8], [-5.0, -15.0, 0.5], [-21.0, 1.0, -1.8]],
+    )
+    assert list(problem.feasible(Y)) == [True, False, False, False]
+    assert list(problem.front(Y)) == [0]

@@ -275,10 +275,11 @@ MAX_REFERENCE_EVALS = 1e8  # reference NSGA-II on the exact model
 MAX_SCENARIOS = 100
 
 
-def _choice(what: str, registry) -> SettingSpec:
+def _choice(what: str, registry, default: str) -> SettingSpec:
+    """The setting that picks a registered class; its choices are the registry's names."""
     return SettingSpec(
         what,
-        registry.names()[0],
+        default,
         "-",
         "; ".join(f"{name}: {cls.summary}" for name, cls in zip(registry, registry.classes())),
         choices=registry.names(),
@@ -286,10 +287,10 @@ def _choice(what: str, registry) -> SettingSpec:
 
 
 def _build_table() -> dict[str, SettingSpec]:
-    specs = [_choice("problem", PROBLEMS), *_SEAT]
+    specs = [_choice("problem", PROBLEMS, "paper"), *_SEAT]
     for cls in PROBLEMS.classes():
         specs += cls.settings
-    specs += [*_RUN, _choice("surrogate", SURROGATES)]
+    specs += [*_RUN, _choice("surrogate", SURROGATES, "gabp")]
     for cls in SURROGATES.classes():
         specs += cls.settings
     specs += _PIPELINE

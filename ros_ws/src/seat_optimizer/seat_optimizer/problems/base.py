@@ -101,9 +101,13 @@ class Problem(ABC):
 
     @property
     def outputs(self) -> tuple[Quantity, ...]:
-        """What the true model returns and the surrogate predicts: the objectives, then the
-        constrained quantities."""
-        return tuple(self.objectives) + tuple(c.quantity for c in self.constraints)
+        """What the true model returns and the surrogate predicts: the objectives, then each
+        constrained quantity that is not one of them (once, however many limits it has)."""
+        out = list(self.objectives)
+        for c in self.constraints:
+            if c.quantity.name not in (q.name for q in out):
+                out.append(c.quantity)
+        return tuple(out)
 
     @property
     def output_names(self) -> tuple[str, ...]:
@@ -116,7 +120,8 @@ class Problem(ABC):
     def violations(self, Y) -> np.ndarray:
         """(n, n_constraints) g values of outputs Y (n, n_outputs); g <= 0 is met."""
         Y = np.atleast_2d(np.asarray(Y, float))
-        cols = [c.violation(Y[:, self.n_obj + j]) for j, c in enumerate(self.constraints)]
+        names = self.output_names
+        cols = [c.violation(Y[:, names.index(c.quantity.name)]) for c in self.constraints]
         return np.column_stack(cols) if cols else np.zeros((len(Y), 0))
 
     def feasible(self, Y) -> np.ndarray:

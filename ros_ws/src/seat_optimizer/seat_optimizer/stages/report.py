@@ -112,11 +112,8 @@ def report(
         **ctx.problem.describe(),
     }
     if ctx.problem.constraints and decision.index >= 0:
-        sim = verified.F[decision.index]
-        k = ctx.problem.n_obj
-        result["constraints"] = [
-            c.report(sim[k + j]) for j, c in enumerate(ctx.problem.constraints)
-        ]
+        sim = dict(zip(names, verified.F[decision.index]))
+        result["constraints"] = [c.report(sim[c.quantity.name]) for c in ctx.problem.constraints]
     return jsonable(result)
 
 
