@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import copy
+import time
 
 import numpy as np
 import pytest
@@ -360,3 +361,19 @@ def test_in_process_executor_keeps_the_exception():
     fut = InProcessExecutor().submit(lambda: 1 / 0)
     assert isinstance(fut.exception(), ZeroDivisionError)
     assert list(InProcessExecutor().map(lambda v: v + 1, [1, 2])) == [2, 3]
+
+
+def test_cancel_stops_a_pool_and_drops_what_has_not_started():
+    started = []
+
+    def slow(x):
+        started.append(x[0])
+        time.sleep(0.05)
+        return [x[0]]
+
+    X = np.arange(40.0)[:, None]
+    with concurrent.futures.ThreadPoolExecutor(2) as pool:
+        with pytest.raises(OptimizationCancelled) as err:
+            evaluate_designs(pool, slow, X, np.empty((40, 1)), cancel=lambda: len(started) >= 4)
+    assert 2 <= err.value.generation < 40
+    assert len(started) < 10  # the queued designs were cancelled, not run
