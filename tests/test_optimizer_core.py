@@ -302,6 +302,7 @@ def test_decision_rules_on_a_known_front():
     assert fronts.asf_point(F, [0.9, 0.1]) == 3  # tolerates more TR
     assert fronts.asf_point(F, [0.1, 0.9]) == 1
     assert fronts.select(F, "knee") == 2
+    assert fronts.select(F[:, 1:], "knee") == 4  # one objective: its minimum
 
 
 def test_hypervolume_of_a_known_front():

@@ -86,7 +86,11 @@ def asf_point(F, weights) -> int:
 
 
 def select(F, rule: str, weights=(0.5, 0.5)) -> int:
-    """Index of the design `rule` (knee or asf) picks from front F."""
+    """Index of the design `rule` (knee or asf) picks from front F (with one objective: its
+    minimum)."""
+    F = np.asarray(F, float)
+    if F.ndim == 2 and F.shape[1] == 1 and len(F):
+        return int(np.argmin(F[:, 0]))
     if rule == "knee":
         return knee_point(F)
     if rule == "asf":
