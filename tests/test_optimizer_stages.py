@@ -323,6 +323,42 @@ def test_any_executor_gives_the_same_result():
     assert without_timing(res) == without_timing(ref)
 
 
+class _TaskFuture:
+    """A future with only done/result/cancel (as a Dask Future has), not a
+    concurrent.futures.Future."""
+
+    def __init__(self, inner):
+        self._inner = inner
+
+    def done(self):
+        return self._inner.done()
+
+    def result(self):
+        return self._inner.result()
+
+    def cancel(self):
+        return self._inner.cancel()
+
+
+class _TaskClient:
+    """Something with `submit` whose futures are not concurrent.futures ones."""
+
+    def __init__(self, pool):
+        self.pool = pool
+
+    def submit(self, fn, *args):
+        return _TaskFuture(self.pool.submit(fn, *args))
+
+
+def test_a_client_with_its_own_futures_runs_the_evaluations():
+    cfg = pl.OptimizerConfig.from_mapping({**SMALL, "seed": 4, "accuracy_seeds": 0})
+    ref = pl.run_optimization(cfg)
+    with concurrent.futures.ThreadPoolExecutor(2) as pool:
+        res = pl.run_optimization(cfg, executor=_TaskClient(pool))
+    assert res["true_simulations"]["parallel"] == "executor _TaskClient"
+    assert res["pareto_front"] == ref["pareto_front"] and res["selected"] == ref["selected"]
+
+
 def test_evaluate_designs_polls_cancel_between_designs():
     X = np.arange(10.0)[:, None]
     out = np.empty((10, 1))

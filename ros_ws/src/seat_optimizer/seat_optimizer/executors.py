@@ -1,13 +1,15 @@
 """True-model evaluations through a `concurrent.futures.Executor`: in the calling process,
-a process pool, or anything with the same `submit` (e.g. a Dask ``distributed.Client``'s
-``get_executor()``). Results are placed by design index, so every executor gives the same
-numbers; `cancel` is polled between submissions and while waiting."""
+a process pool, or anything with the same `submit` whose futures have `done`, `result` and
+`cancel` (a Dask ``distributed.Client``, or its ``get_executor()``). Results are placed by
+design index, so every executor gives the same numbers; `cancel` is polled between
+submissions and while waiting."""
 
 from __future__ import annotations
 
 import concurrent.futures
 import concurrent.futures.process
 import multiprocessing
+import time
 import warnings
 from collections.abc import Callable
 
@@ -18,6 +20,22 @@ from .cancel import Cancel, OptimizationCancelled, check_cancel
 from .problems import Problem
 
 POLL_S = 0.05  # how often a wait for results polls `cancel`
+DUCK_POLL_S = 0.005  # how often futures other than concurrent.futures ones are asked
+
+
+def _wait_any(futures: list, timeout: float) -> list:
+    """The finished futures, waiting up to `timeout` for the first one."""
+    if all(isinstance(f, concurrent.futures.Future) for f in futures):
+        done, _ = concurrent.futures.wait(
+            futures, timeout=timeout, return_when=concurrent.futures.FIRST_COMPLETED
+        )
+        return list(done)
+    deadline = time.monotonic() + timeout
+    while True:
+        done = [f for f in futures if f.done()]
+        if done or time.monotonic() >= deadline:
+            return done
+        time.sleep(DUCK_POLL_S)
 
 
 class InProcessExecutor(concurrent.futures.Executor):
@@ -54,7 +72,7 @@ def process_pool(
 
 
 def evaluate_designs(
-    executor: concurrent.futures.Executor,
+    executor,
     fn: Callable,
     X: np.ndarray,
     out: np.ndarray,
@@ -67,7 +85,7 @@ def evaluate_designs(
     `cancel` is polled before each submission and every POLL_S while waiting; it raises
     OptimizationCancelled(stage, designs done) and cancels what has not started.
     `progress(done, n)` after each finished design."""
-    futures: dict[concurrent.futures.Future, int] = {}
+    futures: dict = {}  # future -> design index
     done = 0
 
     def collect(finished) -> None:
@@ -84,10 +102,7 @@ def evaluate_designs(
             futures[executor.submit(fn, x)] = i
             collect([f for f in list(futures) if f.done()])
         while futures:
-            finished, _ = concurrent.futures.wait(
-                list(futures), timeout=POLL_S, return_when=concurrent.futures.FIRST_COMPLETED
-            )
-            collect(finished)
+            collect(_wait_any(list(futures), POLL_S))
             if futures:
                 check_cancel(cancel, stage, done)
     except BaseException:
@@ -100,7 +115,8 @@ def evaluate_designs(
 class TrueModelEvaluator:
     """Evaluates designs on a problem's true model and counts the simulations.
 
-    The executor: the one given (not shut down here), else a process pool of `workers`
+    The executor: the one given (an Executor or anything with its `submit`; not shut down
+    here), else a process pool of `workers`
     started on first use when the problem's designs are costly (``problem.parallel``;
     ``parallel`` overrides: True a pool whenever workers > 1, False in-process). The spawn
     start method re-imports the caller's main module in each worker: scripts need the

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import time
+from typing import Any
 
 import torch
 
@@ -47,7 +48,7 @@ def run_optimization(
     config: OptimizerConfig | None = None,
     progress: Progress | None = None,
     cancel: Cancel | None = None,
-    executor: concurrent.futures.Executor | None = None,
+    executor: concurrent.futures.Executor | Any | None = None,
 ) -> dict:
     """Run the whole pipeline; returns the INTERFACES.md optimize JSON as a dict.
 
@@ -56,7 +57,8 @@ def run_optimization(
     done; generation = the stage's generation / epoch / design counter; fraction = overall
     fraction done in [0, 1]. cancel(): polled at every generation, epoch and design; True
     raises OptimizationCancelled (nothing partial is returned). executor: runs the
-    true-model evaluations (default: in-process, or a process pool of `workers` for costly
+    true-model evaluations: a concurrent.futures.Executor or anything with its `submit`, such
+    as a Dask Client (default: in-process, or a process pool of `workers` for costly
     designs). Deterministic for config.seed.
     """
     cfg = config or OptimizerConfig()
