@@ -15,8 +15,8 @@ from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
+from seat_common import bag as bag_io
 from seat_common.bag import BagError, BagWriter
-from seat_common.bag import core as bag_io
 
 G = 9.80665
 RATE = 500
@@ -457,22 +457,25 @@ def test_raw_qos_yaml_round_trip(tmp_path):
         {"sec": 1, "nsec": 500},
     )
     with pytest.raises(ValueError, match="lacks"):
-        bag_io._parse_qos("- history: keep_last\n  depth: 1")
+        bag_io.parse_offered_qos("- history: keep_last\n  depth: 1", strict=True)
 
 
 def test_reader_decodes_without_full_deserialisation(suite, monkeypatch):
+    from seat_common.bag.storage import Storage
+
     path, _, _ = suite
     calls = []
-    original = bag_io.BagReader.deserialize
+    original = Storage.deserialize
 
     def counting(self, raw, msgtype):
         calls.append(msgtype)
         return original(self, raw, msgtype)
 
-    monkeypatch.setattr(bag_io.BagReader, "deserialize", counting)
-    assert len(bag_io.read_acceleration(path, FLOOR)) == N
+    monkeypatch.setattr(Storage, "deserialize", counting)
+    floor = bag_io.read_acceleration(path, FLOOR)
+    assert len(floor) == N and floor.frame_id == "floor_imu"
     assert len(bag_io.read_float64(path, FREQ_TOPIC)[1]) == N
-    assert calls == ["sensor_msgs/msg/Imu"]  # only the first message, for its frame_id
+    assert calls == []  # not even the first message: its frame id comes straight from the CDR
 
 
 def test_accel_stamped_and_fast_path_equivalence(tmp_path):

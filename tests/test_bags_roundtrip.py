@@ -4,7 +4,7 @@ Readers: the `mcap` library with `mcap_ros2.decoder.DecoderFactory` (MCAP) or sq
 rclpy.serialization (db3), and rosbags' AnyReader. Each check: decoded Imu, strictly
 increasing header stamps, per-topic counts equal to metadata.yaml (version 9, every listed
 file present, message definitions and offered QoS stored). Writers covered: simulate (mcap,
-sqlite3), seat_common.bag.BagWriter, seat_bringup.recorder.RecordingBag (split, zstd,
+sqlite3), seat_common.bag.BagWriter, seat_common.bag.RecordingBag (split, zstd,
 sqlite3), copy_bag, and reindex after a real SIGKILL of a writing process. No ROS graph here
 (test_record_play.py has the recorder/player on a live graph).
 """
@@ -31,9 +31,9 @@ from rclpy.serialization import deserialize_message
 from rosbags.highlevel import AnyReader
 from sensor_msgs.msg import Imu
 
-from seat_bringup import recorder
-from seat_bringup.recorder import QosSpec, RecordingBag, SplitPolicy
-from seat_common.bag import core as bag_io
+from seat_common import bag as bag_io
+from seat_common.bag import QosSpec, RecordingBag, SplitPolicy
+from seat_common.bag.records import typestore
 from seat_sim import simulation
 
 REPO = Path(__file__).resolve().parents[1]
@@ -198,7 +198,7 @@ def feed(bag: RecordingBag, clock: list, flush_every: int = 0, stop_after: int |
     floor = bag_io.imu_records(STAMPS, Z, "floor_imu")
     cushion = bag_io.imu_records(STAMPS, 1.2 * Z, "cushion_imu")
     freq = bag_io.float64_records(STAMPS[::10], np.full(N // 10, 2.0))
-    ts = bag_io._typestore()
+    ts = typestore()
     result = ts.serialize_cdr(
         ts.types["std_msgs/msg/String"](data='{"ok": true}'), "std_msgs/msg/String"
     )
@@ -366,8 +366,8 @@ def test_recording_bag_reads_back(variant, tmp_path):
         assert len(files) == 1
     # the recorded QoS comes back as recorded (rosbag2 v9 names), TL kept
     with bag_io.open_bag(tmp_path / "rec") as reader:
-        assert recorder.parse_offered_qos(reader.offered_qos("/seat/optimizer/result")) == [LATCHED]
-        assert len(recorder.parse_offered_qos(reader.offered_qos("/seat/cushion/imu"))) == 2
+        assert bag_io.parse_offered_qos(reader.offered_qos("/seat/optimizer/result")) == [LATCHED]
+        assert len(bag_io.parse_offered_qos(reader.offered_qos("/seat/cushion/imu"))) == 2
     # the simulator's replay excitation reads a recorded (split) bag through bag_io too
     samples, fs = simulation.load_replay(str(tmp_path / "rec"), "/seat/floor/imu")
     assert fs == pytest.approx(RATE) and samples.size == N
@@ -379,7 +379,7 @@ def test_copy_bag_keeps_everything(tmp_path):
     bag.custom_data["k"] = "v"
     feed(bag, clock)
     bag.close()
-    counts = recorder.copy_bag(tmp_path / "src", tmp_path / "dst", compression="zstd")
+    counts = bag_io.copy_bag(tmp_path / "src", tmp_path / "dst", compression="zstd")
     assert counts == EXPECTED
     assert check_bag(tmp_path / "dst") == EXPECTED
     src, dst = bag_io.open_bag(tmp_path / "src"), bag_io.open_bag(tmp_path / "dst")
@@ -396,7 +396,7 @@ def test_reindex_of_a_complete_bag_gives_the_same_metadata(tmp_path):
     feed(bag, clock)
     bag.close()
     before = load_metadata(tmp_path / "rec")
-    result = recorder.reindex(tmp_path / "rec")
+    result = bag_io.reindex(tmp_path / "rec")
     after = load_metadata(tmp_path / "rec")
     assert result.counts == EXPECTED and not result.repaired
     for key in ("message_count", "relative_file_paths", "files", "starting_time", "duration"):
@@ -410,7 +410,7 @@ KILL_SCRIPT = textwrap.dedent("""
     import os, sys
     sys.path.insert(0, {tests!r})
     from test_bags_roundtrip import recording, feed
-    from seat_bringup.recorder import SplitPolicy
+    from seat_common.bag import SplitPolicy
     kw = {kw}
     if "split" in kw:
         kw["split"] = SplitPolicy(**kw["split"])
@@ -465,7 +465,7 @@ def test_reindex_after_sigkill_recovers_up_to_the_last_flush(tmp_path):
             assert done.stdout.startswith("record_bag: reindexed ")
             assert "repaired mcap-zstd-split_2.mcap" in done.stdout  # the open file only
         else:
-            result = recorder.reindex(path)
+            result = bag_io.reindex(path)
             assert (name == "sqlite3") == (not result.repaired)
         counts = check_bag(path)
         total = sum(counts.values())
@@ -476,19 +476,19 @@ def test_reindex_after_sigkill_recovers_up_to_the_last_flush(tmp_path):
         with bag_io.open_bag(path) as reader:  # the recovered prefix is the written prefix
             z = reader.read_acceleration("/seat/floor/imu").value
         np.testing.assert_array_equal(z, (Z + bag_io.STANDARD_GRAVITY)[: counts["/seat/floor/imu"]])
-        again = recorder.reindex(path)  # again: nothing left to repair, same numbers
+        again = bag_io.reindex(path)  # again: nothing left to repair, same numbers
         assert again.counts == counts and not again.repaired
 
 
 def test_reindex_errors(tmp_path):
     for bad, needle in ((tmp_path / "nope", "not found"), (tmp_path, "no .mcap or .db3")):
         with pytest.raises(bag_io.BagError, match=needle):
-            recorder.reindex(bad)
+            bag_io.reindex(bad)
     junk = tmp_path / "junk"
     junk.mkdir()
     (junk / "junk_0.mcap").write_bytes(b"not an mcap file at all")
     with pytest.raises(bag_io.BagError, match="not an MCAP file"):
-        recorder.reindex(junk)
+        bag_io.reindex(junk)
     done = subprocess.run(
         [str(BIN / "record_bag"), "--reindex", str(junk)],
         capture_output=True,

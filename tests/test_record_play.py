@@ -37,8 +37,10 @@ from test_bags_roundtrip import check_bag, load_metadata
 from seat_bringup import player, recorder
 from seat_bringup.cli_play_bag import _restamper
 from seat_bringup.record_node import qos_spec_from_rclpy, rclpy_qos
-from seat_bringup.recorder import QosSpec, SplitPolicy, TopicSelection
-from seat_common.bag import core as bag_io
+from seat_bringup.recorder import TopicSelection
+from seat_common import bag as bag_io
+from seat_common.bag import QosSpec, SplitPolicy
+from seat_common.bag.records import typestore
 
 REPO = Path(__file__).resolve().parents[1]
 BIN = REPO / ".venv" / "bin"
@@ -99,31 +101,32 @@ def test_qos_rules():
     rel = QosSpec(depth=0, history="unknown")
     tl = QosSpec(durability="transient_local", depth=0, history="unknown")
     # what the recorder requests: matches every offer
-    assert recorder.subscription_qos([rel, be]).reliability == "best_effort"
-    assert recorder.subscription_qos([rel]).reliability == "reliable"
-    assert recorder.subscription_qos([tl]).durability == "transient_local"
-    assert recorder.subscription_qos([tl, rel]).durability == "volatile"
-    assert recorder.subscription_qos([rel], depth=7).depth == 7
+    assert bag_io.subscription_qos([rel, be]).reliability == "best_effort"
+    assert bag_io.subscription_qos([rel]).reliability == "reliable"
+    assert bag_io.subscription_qos([tl]).durability == "transient_local"
+    assert bag_io.subscription_qos([tl, rel]).durability == "volatile"
+    assert bag_io.subscription_qos([rel], depth=7).depth == 7
     for offers in ([rel, be], [tl], [tl, rel], [be]):
-        req = recorder.subscription_qos(offers)
-        assert all(recorder.qos_compatible(req, o) for o in offers)
-    assert not recorder.qos_compatible(QosSpec(), be)
-    assert not recorder.qos_compatible(QosSpec(durability="transient_local"), rel)
+        req = bag_io.subscription_qos(offers)
+        assert all(bag_io.qos_compatible(req, o) for o in offers)
+    assert not bag_io.qos_compatible(QosSpec(), be)
+    assert not bag_io.qos_compatible(QosSpec(durability="transient_local"), rel)
     # what the player offers: as recorded
-    assert recorder.playback_qos([be]).reliability == "best_effort"
-    assert recorder.playback_qos([be]).depth == 100  # the graph said depth 0
-    assert recorder.playback_qos([tl]).durability == "transient_local"
-    assert recorder.playback_qos([tl]).depth == 1
-    assert recorder.playback_qos([QosSpec(depth=1000, reliability="best_effort")]).depth == 1000
-    assert recorder.playback_qos([]) == QosSpec(depth=100)
+    assert bag_io.playback_qos([be]).reliability == "best_effort"
+    assert bag_io.playback_qos([be]).depth == 100  # the graph said depth 0
+    assert bag_io.playback_qos([tl]).durability == "transient_local"
+    assert bag_io.playback_qos([tl]).depth == 1
+    assert bag_io.playback_qos([QosSpec(depth=1000, reliability="best_effort")]).depth == 1000
+    assert bag_io.playback_qos([]) == QosSpec(depth=100)
     # the bag format round trip (rosbag2 v9 names)
-    text = recorder.offered_qos_yaml([be, tl])
+    text = bag_io.offered_qos_yaml([be, tl])
     assert "best_effort" in text and "transient_local" in text and "unknown" in text
-    assert recorder.parse_offered_qos(text) == [be, tl]
-    assert recorder.parse_offered_qos(bag_io.sensor_data_qos()) == [
-        QosSpec(depth=5, reliability="best_effort")
-    ]
-    assert recorder.parse_offered_qos("") == []
+    assert bag_io.parse_offered_qos(text) == [be, tl]
+    assert bag_io.sensor_data_qos() == QosSpec(depth=5, reliability="best_effort")
+    assert bag_io.parse_offered_qos(
+        bag_io.qos_profile_yaml(reliability="best_effort", depth=5)
+    ) == [QosSpec(depth=5, reliability="best_effort")]
+    assert bag_io.parse_offered_qos("") == []
     with pytest.raises(ValueError):
         QosSpec(reliability="sometimes")
 
@@ -136,21 +139,21 @@ def test_rclpy_qos_conversion():
         "keep_last",
         5,
     )
-    assert spec.deadline == recorder.INFINITE or spec.deadline == (0, 0)
+    assert spec.deadline == bag_io.INFINITE or spec.deadline == (0, 0)
     back = rclpy_qos(spec)
     assert back.reliability == ReliabilityPolicy.BEST_EFFORT and back.depth == 5
     latched = rclpy_qos(QosSpec(durability="transient_local", depth=1))
     assert latched.durability == DurabilityPolicy.TRANSIENT_LOCAL
     assert rclpy_qos(QosSpec(history="unknown", depth=0)).history == HistoryPolicy.KEEP_LAST
-    assert recorder.duration_pair(2**63 - 1) == recorder.INFINITE
-    assert recorder.duration_pair(1_500_000_000) == (1, 500_000_000)
+    assert bag_io.duration_pair(2**63 - 1) == bag_io.INFINITE
+    assert bag_io.duration_pair(1_500_000_000) == (1, 500_000_000)
 
 
 def test_split_policy():
-    p = SplitPolicy.from_options(1000, 2.0)
+    p = SplitPolicy.from_options(200_000, 2.0)
     assert p.active and p.max_duration_ns == 2 * NS
-    assert not p.due(5000, 0, 10 * NS, 0)  # never before the first message of a file
-    assert p.due(1000, 0, 1, 1) and not p.due(999, 0, 1, 1)
+    assert not p.due(500_000, 0, 10 * NS, 0)  # never before the first message of a file
+    assert p.due(200_000, 0, 1, 1) and not p.due(199_999, 0, 1, 1)
     assert p.due(0, 5 * NS, 7 * NS, 1) and not p.due(0, 5 * NS, 7 * NS - 1, 1)
     assert not SplitPolicy().active
     with pytest.raises(ValueError):
@@ -186,7 +189,7 @@ def small_bag(
     """Imu at `rate` (header stamp = record time - stamp_offset), a Float64 every 10th sample,
     one transient-local String a third into the bag."""
     stamps = 5 * NS + np.round(np.arange(n) * NS / rate).astype(np.int64)
-    ts = bag_io._typestore()
+    ts = typestore()
     with bag_io.BagWriter(path, storage=storage) as bag:
         bag.add_topic("/t/imu", IMU, "sensor_data")
         bag.add_topic("/t/value", "std_msgs/msg/Float64", "reliable")
@@ -693,7 +696,7 @@ def test_full_disk_and_overwrite(graph, procs, tmp_path):
     lines = [line for line in err.splitlines() if line.startswith("record_bag: error: ")]
     assert len(lines) == 1 and "File too large" in lines[0] and "--reindex" in lines[0]
     assert not [line for line in err.splitlines() if "Traceback" in line]
-    result = recorder.reindex(tmp_path / "full")
+    result = bag_io.reindex(tmp_path / "full")
     assert result.counts["/full/imu"] > 100
     check_bag(tmp_path / "full")
     assert rc2 == 0, err2

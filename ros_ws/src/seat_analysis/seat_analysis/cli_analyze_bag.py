@@ -375,7 +375,9 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     targets = {"json": args.json, "plot": args.plot, "csv": args.csv}
     expected = (CliError, ValueError, bag_io.BagError, OSError)
-    rc, done = run_staged(PROG, targets, lambda outputs: run(args, outputs), expected)
+    rc, done = run_staged(
+        PROG, targets, lambda outputs: run(args, outputs), expected, inputs=[args.bag]
+    )
     if rc:
         return rc
     res, data, settings = done

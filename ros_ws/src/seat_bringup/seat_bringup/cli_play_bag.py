@@ -7,24 +7,37 @@
 
 Publishes the raw CDR bytes as recorded (rclpy Publisher.publish(bytes) -> publish_raw),
 with the QoS the recording's publishers offered (player.plan_topics ->
-recorder.playback_qos), each message at its recorded time offset (scaled by 1/--rate; see
+seat_common.bag.playback_qos), each message at its recorded time offset (scaled by 1/--rate; see
 player.py for the timing method). With --restamp the header stamps become the publish time
 (see player.py). The bag may be MCAP or sqlite3, split, written by this suite, plain rosbags
 or rosbag2.
 
+Before the first message the whole bag is read once (chunk CRCs, decompression, per-topic
+counts against the metadata): a bag analyze_bag would call corrupt is refused, not played.
+
 Stop with Ctrl-C or SIGTERM. On exit a summary with the timing accuracy goes to stdout
 (``play_bag: published N messages ... timing |publish - due| median X ms, p95 Y ms ...``);
---timing-json FILE writes it as JSON. Errors: one line ``play_bag: error: ...`` on stderr,
-non-zero exit (2: usage; 1: a missing/corrupt bag, unknown topic, bad remap, ...).
+--timing-json FILE writes it as JSON (the file is reserved before playing, so an unwritable
+path fails at once). Errors: one line ``play_bag: error: ...`` on stderr, non-zero exit (2:
+usage; 1: a missing/corrupt bag, unknown topic, bad remap, unwritable --timing-json, ...).
 """
 
 from __future__ import annotations
 
+import json
 import sys
 import time
 
 from seat_common.bag import BagError, open_bag
-from seat_common.cli import CliParser, StopFlag, number_type, print_error, split_ros_args
+from seat_common.cli import (
+    CliError,
+    CliParser,
+    StagedOutputs,
+    StopFlag,
+    number_type,
+    print_error,
+    split_ros_args,
+)
 
 from . import player
 from .recorder import import_message_class
@@ -96,7 +109,7 @@ def build_parser() -> CliParser:
     )
     p.add_argument(
         "--qos-depth",
-        type=int,
+        type=number_type(1, integer=True),
         default=100,
         metavar="N",
         help="publisher depth when the recording does not say (default 100)",
@@ -109,11 +122,22 @@ def build_parser() -> CliParser:
 def main(argv: list[str] | None = None) -> int:
     argv, ros_args = split_ros_args(argv)
     args = build_parser().parse_args(argv)
-    if args.qos_depth < 1:
-        return print_error(PROG, f"--qos-depth must be >= 1, got {args.qos_depth}", 2)
     stop = StopFlag().install()
     try:
+        outputs = StagedOutputs({"timing-json": args.timing_json}, inputs=[args.bag])
+        outputs.reserve()
+    except CliError as exc:
+        return print_error(PROG, str(exc))
+    try:
+        return _main(args, ros_args, stop, outputs)
+    finally:
+        outputs.discard()
+
+
+def _main(args, ros_args, stop: StopFlag, outputs: StagedOutputs) -> int:
+    try:
         reader = open_bag(args.bag)
+        reader.verify()
     except BagError as exc:
         return print_error(PROG, str(exc))
     try:
@@ -132,12 +156,12 @@ def main(argv: list[str] | None = None) -> int:
             )
         except (BagError, ValueError) as exc:
             return print_error(PROG, str(exc))
-        return _play(engine, plans, classes, args, ros_args, stop)
+        return _play(engine, plans, classes, args, ros_args, stop, outputs)
     finally:
         reader.close()
 
 
-def _play(engine: player.Player, plans, classes, args, ros_args, stop: StopFlag) -> int:
+def _play(engine: player.Player, plans, classes, args, ros_args, stop, outputs) -> int:
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rclpy.serialization import deserialize_message, serialize_message
@@ -218,7 +242,12 @@ def _play(engine: player.Player, plans, classes, args, ros_args, stop: StopFlag)
 
         result = None
         if not stop.requested():
-            result = engine.run(emit, emit_clock if clock_pub is not None else None, stop.requested)
+            try:
+                result = engine.run(
+                    emit, emit_clock if clock_pub is not None else None, stop.requested
+                )
+            except BagError as exc:  # the bag broke while playing: one line
+                return print_error(PROG, str(exc))
             for p, plan in zip(pubs, plans, strict=True):
                 if plan.qos.reliability == "reliable":
                     from rclpy.duration import Duration
@@ -234,9 +263,11 @@ def _play(engine: player.Player, plans, classes, args, ros_args, stop: StopFlag)
     extra = {"rate": args.rate, "topics": [p.out_topic for p in plans]}
     if args.timing_json:
         try:
-            player.write_timing_json(args.timing_json, result, extra)
-        except OSError as exc:
-            return print_error(PROG, f"cannot write '{args.timing_json}': {exc.strerror or exc}")
+            doc = player.timing_doc(result, extra)
+            outputs.write_text("timing-json", json.dumps(doc, indent=2) + "\n")
+            outputs.commit()
+        except CliError as exc:
+            return print_error(PROG, str(exc))
     if not args.quiet:
         how = "stopped" if result.stopped else "done"
         print(

@@ -7,7 +7,7 @@
 
 Default topics: the simulator's and the analyzer's of INTERFACES.md under --namespace
 (default /seat) and /diagnostics. The bag is MCAP (``-s sqlite3`` on request), metadata
-version 9, with message definitions and the publishers' offered QoS (see recorder.py and
+version 9, with message definitions and the publishers' offered QoS (see seat_common.bag and
 record_node.py for what is stored and how QoS and discovery work).
 
 Stop with Ctrl-C (SIGINT) or SIGTERM (or --duration): the bag is closed cleanly, every
@@ -15,7 +15,8 @@ message received is in it, metadata.yaml is complete, and a summary line
 ``record_bag: recorded N messages (received N) ...`` goes to stdout.
 
 Splitting (--max-bag-size BYTES, --max-bag-duration S): rosbag2 style, NAME_0.mcap,
-NAME_1.mcap, ... in the one bag directory with one metadata.yaml listing every file.
+NAME_1.mcap, ... in the one bag directory with one metadata.yaml listing every file. Sizes
+below 128 KiB and durations below 0.1 s are refused (a file per few messages loses data).
 
 After SIGKILL the files hold everything up to the last flushed chunk (--flush-interval,
 default 1 s) but no metadata; ``record_bag --reindex BAG`` rebuilds it (repairing a
@@ -24,7 +25,7 @@ truncated MCAP file) and prints what it found.
 Errors: one line ``record_bag: error: ...`` on stderr and a non-zero exit (2: usage, 1: an
 existing bag without --overwrite, an unwritable path, a full disk, ...). A bag that could
 not be created is not left behind; one the disk stopped mid-way keeps what was written
-(reindex it).
+(reindex it; the error says how many messages that recovers).
 """
 
 from __future__ import annotations
@@ -32,10 +33,10 @@ from __future__ import annotations
 import sys
 import time
 
+from seat_common.bag import BagError, RecordingBag, SplitPolicy, reindex, remove_bag
 from seat_common.cli import CliParser, StopFlag, number_type, print_error, split_ros_args
 
 from . import recorder
-from .recorder import BagError
 
 PROG = "record_bag"
 
@@ -95,14 +96,14 @@ def build_parser() -> CliParser:
         type=number_type(0, integer=True),
         default=0,
         metavar="BYTES",
-        help="split when a file reaches BYTES (0 = never)",
+        help="split when a file reaches BYTES (0 = never; at least 131072)",
     )
     out.add_argument(
         "--max-bag-duration",
         type=number_type(0.0),
         default=0.0,
         metavar="S",
-        help="split when a file spans S seconds (0 = never)",
+        help="split when a file spans S seconds (0 = never; at least 0.1)",
     )
     out.add_argument("--overwrite", action="store_true", help="replace an existing bag")
     out.add_argument(
@@ -125,7 +126,7 @@ def build_parser() -> CliParser:
     )
     run.add_argument(
         "--qos-depth",
-        type=int,
+        type=number_type(1, integer=True),
         default=1000,
         metavar="N",
         help="subscription queue depth (default 1000)",
@@ -145,7 +146,7 @@ def build_parser() -> CliParser:
 
 def _reindex(path: str) -> int:
     try:
-        result = recorder.reindex(path)
+        result = reindex(path)
     except BagError as exc:
         return print_error(PROG, str(exc))
     print(f"{PROG}: reindexed {result.summary()}")
@@ -161,8 +162,6 @@ def main(argv: list[str] | None = None) -> int:
         if extra:
             parser.error("--reindex takes only the bag")
         return _reindex(args.reindex)
-    if args.qos_depth < 1:
-        parser.error(f"--qos-depth must be >= 1, got {args.qos_depth}")
     try:
         topics = args.topics or (
             [] if (args.all or args.regex) else recorder.default_topics(args.namespace)
@@ -174,8 +173,8 @@ def main(argv: list[str] | None = None) -> int:
             exclude=args.exclude_regex,
             include_hidden=args.include_hidden_topics,
         )
-        split = recorder.SplitPolicy.from_options(args.max_bag_size, args.max_bag_duration)
-        bag = recorder.RecordingBag(
+        split = SplitPolicy.from_options(args.max_bag_size, args.max_bag_duration)
+        bag = RecordingBag(
             args.output or recorder.default_bag_name(),
             storage=args.storage,
             compression=args.compression,
@@ -200,7 +199,7 @@ def _record(bag, selection, args, ros_args, stop: StopFlag) -> int:
     from rclpy.parameter import Parameter
     from rclpy.signals import SignalHandlerOptions
 
-    from .record_node import RecorderNode
+    from .record_node import NODE_NAME, Recorder
 
     context = rclpy.Context()
     node = None
@@ -213,18 +212,21 @@ def _record(bag, selection, args, ros_args, stop: StopFlag) -> int:
                 signal_handler_options=SignalHandlerOptions.NO,
             )
             overrides = [Parameter("use_sim_time", value=True)] if args.use_sim_time else []
-            node = RecorderNode(
+            node = rclpy.create_node(
+                NODE_NAME,
+                context=context,
+                parameter_overrides=overrides,
+                start_parameter_services=False,
+            )
+            rec = Recorder(
+                node,
                 bag,
                 selection,
                 discovery_interval=args.discovery_interval,
                 qos_depth=args.qos_depth,
-                context=context,
-                parameter_overrides=overrides,
             )
         except Exception as exc:  # bad --ros-args, rmw failure: nothing recorded yet
             bag.abort()
-            from seat_common.bag import remove_bag
-
             try:
                 remove_bag(bag.path)
             except BagError:
@@ -250,8 +252,8 @@ def _record(bag, selection, args, ros_args, stop: StopFlag) -> int:
             failure = _write_failure(bag, exc)
         finally:
             executor.shutdown(timeout_sec=0)
-        received = node.received_total
-        missing = selection.missing(node.recorded_topics)
+        received = rec.received_total
+        missing = selection.missing(rec.recorded_topics)
     finally:
         if node is not None:
             node.destroy_node()
@@ -274,13 +276,14 @@ def _record(bag, selection, args, ros_args, stop: StopFlag) -> int:
 
 
 def _write_failure(bag, exc: BaseException) -> str:
-    """The disk refused a write: keep what is there, say how to rebuild the metadata."""
+    """The disk refused a write: keep what is there, say what a reindex recovers."""
     reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-    kept = bag.message_count
+    kept, given = bag.durable_count, bag.message_count
     bag.abort()
+    lost = f", the last {given - kept} were lost" if given > kept else ""
     return (
-        f"cannot write bag '{bag.path}': {reason}; {kept} messages were written before "
-        f"(rebuild the metadata with: {PROG} --reindex {bag.path})"
+        f"cannot write bag '{bag.path}': {reason}; {kept} of the {given} messages written "
+        f"are on disk{lost} (recover them with: {PROG} --reindex {bag.path})"
     )
 
 

@@ -34,7 +34,7 @@ from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
-from seat_common.cli import CliParser, print_error
+from seat_common.cli import CliError, CliParser, check_inputs_kept, enclosing_bag, print_error
 
 from . import report
 
@@ -384,6 +384,10 @@ def main(argv=None) -> int:
     if not (args.sweep_duration >= 20 and args.rate >= 100 and args.speed > 0):
         return print_error(PROG, "need --sweep-duration >= 20, --rate >= 100, --speed > 0", 2)
     out = Path(args.output)
+    try:  # the demo reads the bag it records; it writes into no other bag
+        check_inputs_kept({"output": out}, [enclosing_bag(out)])
+    except CliError as exc:
+        return print_error(PROG, exc)
     try:
         out.mkdir(parents=True, exist_ok=True)
         (out / "logs").mkdir(exist_ok=True)

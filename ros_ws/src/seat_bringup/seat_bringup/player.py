@@ -1,8 +1,8 @@
 """Core of ``play_bag`` (no rclpy): what to publish where with which QoS, and when.
 
-Reading goes through seat_common.bag (rosbags' AnyReader underneath), so the player takes
-bags written by this suite (record_bag, simulate), by plain ``rosbags`` or by rosbag2, MCAP
-or sqlite3, split or not, compressed or not.
+Reading goes through seat_common.bag (the mcap library for MCAP, rosbags for the rest), so
+the player takes bags written by this suite (record_bag, simulate), by plain ``rosbags`` or
+by rosbag2, MCAP or sqlite3, split or not, compressed or not.
 
 Timing: message *k* with record time ``t_k`` is due at ``T0 + (t_k - t_start) / rate`` on the
 monotonic clock, ``t_start`` = the bag's first record time + ``start_offset``, ``T0`` = when the
@@ -24,7 +24,6 @@ serialise gives); one with a header further in is deserialised and serialised by
 
 from __future__ import annotations
 
-import json
 import math
 import queue
 import struct
@@ -34,13 +33,12 @@ import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from contextlib import suppress
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
-from seat_common.bag import BagError, BagReader
+from seat_common.bag import BagError, BagReader, QosSpec, playback_qos
 
-from .recorder import QosSpec, absolute_topic, parse_offered_qos, playback_qos
+from .recorder import absolute_topic
 
 SPIN_NS = 400_000  # busy-wait this long before a due time
 READ_AHEAD_BATCH = 256  # messages per hand-over from the reader thread
@@ -81,7 +79,7 @@ def plan_topics(
     default_depth: int = 100,
 ) -> list[TopicPlan]:
     """The topics to play (all, or ``topics``), their output names and publisher QoS (as
-    recorded: recorder.playback_qos). BagError / ValueError with a one-line reason."""
+    recorded: seat_common.bag.playback_qos). BagError / ValueError with a one-line reason."""
     available = reader.topics
     counts = reader.message_counts
     if topics:
@@ -110,7 +108,7 @@ def plan_topics(
                 f"'{name}' and '{outs[out]}' would both publish '{out}' with different types"
             )
         outs[out] = name
-        recorded = tuple(parse_offered_qos(reader.offered_qos(name)))
+        recorded = tuple(reader.offers(name))
         plans.append(
             TopicPlan(
                 name,
@@ -425,7 +423,8 @@ def _chain(first: list, rest):
     yield from rest
 
 
-def write_timing_json(path: str | Path, result: PlayResult, extra: Mapping | None = None) -> None:
+def timing_doc(result: PlayResult, extra: Mapping | None = None) -> dict:
+    """The --timing-json document: the timing summary and what was played."""
     doc = dict(result.timing.summary())
     doc.update(
         {
@@ -438,7 +437,4 @@ def write_timing_json(path: str | Path, result: PlayResult, extra: Mapping | Non
     )
     if extra:
         doc.update(extra)
-    target = Path(path)
-    tmp = target.with_name(target.name + ".tmp")
-    tmp.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
-    tmp.replace(target)
+    return doc

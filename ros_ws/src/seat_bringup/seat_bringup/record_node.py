@@ -13,12 +13,13 @@ Subscriptions are RAW (``raw=True``): the callback gets the CDR bytes as they ca
 wire and writes them unchanged, with the receive time on the node clock (use_sim_time
 aware) as record time. QoS: the publishers' offered profiles
 (get_publishers_info_by_topic) are stored in the bag, and the subscription is the
-compatible one (recorder.subscription_qos: best effort if any publisher is best effort,
+compatible one (seat_common.bag.subscription_qos: best effort if any publisher is best effort,
 transient local only if all are, keep last ``qos_depth``). A publisher that turns up later
 with a QoS the subscription cannot receive from (best effort vs a reliable request, volatile
 vs transient local) makes the node re-subscribe compatibly.
 
-Also the rclpy <-> QosSpec conversions the player uses.
+Also the rclpy <-> QosSpec conversions the player uses. The recorder holds its node (it is
+no Node subclass), so nothing of rclpy's own state is touched.
 """
 
 from __future__ import annotations
@@ -34,18 +35,19 @@ from rclpy.qos import (
     ReliabilityPolicy,
 )
 
-from .recorder import (
+from seat_common.bag import (
     INFINITE_NS,
     BagError,
     QosSpec,
     RecordingBag,
-    TopicSelection,
     duration_pair,
-    import_message_class,
     pair_ns,
     qos_compatible,
     subscription_qos,
 )
+from seat_common.bag.qos import POLICIES
+
+from .recorder import TopicSelection, import_message_class
 
 NODE_NAME = "record_bag"
 
@@ -53,30 +55,18 @@ NODE_NAME = "record_bag"
 def qos_spec_from_rclpy(q: QoSProfile) -> QosSpec:
     """A publisher's offered profile (TopicEndpointInfo.qos_profile) as plain values."""
 
-    def name(policy, allowed: tuple[str, ...], fallback: str) -> str:
+    def name(key: str, policy) -> str:
         text = getattr(policy, "name", str(policy)).lower()
-        return text if text in allowed else fallback
+        return text if text in POLICIES[key] else "unknown"
 
     return QosSpec(
-        history=name(q.history, ("system_default", "keep_last", "keep_all", "unknown"), "unknown"),
+        history=name("history", q.history),
         depth=max(0, int(q.depth)),
-        reliability=name(
-            q.reliability,
-            ("system_default", "reliable", "best_effort", "unknown", "best_available"),
-            "unknown",
-        ),
-        durability=name(
-            q.durability,
-            ("system_default", "transient_local", "volatile", "unknown", "best_available"),
-            "unknown",
-        ),
+        reliability=name("reliability", q.reliability),
+        durability=name("durability", q.durability),
         deadline=duration_pair(q.deadline.nanoseconds),
         lifespan=duration_pair(q.lifespan.nanoseconds),
-        liveliness=name(
-            q.liveliness,
-            ("system_default", "automatic", "manual_by_topic", "unknown", "best_available"),
-            "unknown",
-        ),
+        liveliness=name("liveliness", q.liveliness),
         liveliness_lease_duration=duration_pair(q.liveliness_lease_duration.nanoseconds),
         avoid_ros_namespace_conventions=bool(q.avoid_ros_namespace_conventions),
     )
@@ -119,81 +109,81 @@ class _Recorded:
         self.subscription = subscription
 
 
-class RecorderNode(Node):
-    """Records the selected topics into an open :class:`RecordingBag`."""
+class Recorder:
+    """Records the selected topics of ``node``'s graph into an open :class:`RecordingBag`."""
 
     def __init__(
         self,
+        node: Node,
         bag: RecordingBag,
         selection: TopicSelection,
         *,
         discovery_interval: float = 0.25,
         qos_depth: int = 1000,
-        node_name: str = NODE_NAME,
-        **kwargs,
     ) -> None:
-        super().__init__(node_name, **kwargs)
-        self._bag = bag
-        self._selection = selection
-        self._qos_depth = int(qos_depth)
-        self._recorded: dict[str, _Recorded] = {}
-        self._skipped: set[str] = set()
+        self.node = node
+        self.bag = bag
+        self.selection = selection
+        self.qos_depth = int(qos_depth)
+        self.recorded: dict[str, _Recorded] = {}
+        self.skipped: set[str] = set()
         self.received: dict[str, int] = {}
         self.scan()
         # discovery and flushing run on steady time: with use_sim_time and no /clock (yet)
         # ROS-time timers would never fire
         steady = Clock(clock_type=ClockType.STEADY_TIME)
-        self.create_timer(float(discovery_interval), self.scan, clock=steady)
-        self.create_timer(min(0.1, bag.flush_interval_s), bag.flush_if_due, clock=steady)
+        node.create_timer(float(discovery_interval), self.scan, clock=steady)
+        node.create_timer(min(0.1, bag.flush_interval_s), bag.flush_if_due, clock=steady)
 
     # ------------------------------------------------------------------ discovery
     def _offers(self, topic: str) -> list[QosSpec]:
         return [
             qos_spec_from_rclpy(info.qos_profile)
-            for info in self.get_publishers_info_by_topic(topic)
+            for info in self.node.get_publishers_info_by_topic(topic)
         ]
 
     def scan(self) -> None:
-        graph = self.get_topic_names_and_types()
-        skip = set(self._recorded) | self._skipped
-        for topic, msgtype, warning in self._selection.choose(graph, known=skip):
+        log = self.node.get_logger()
+        graph = self.node.get_topic_names_and_types()
+        skip = set(self.recorded) | self.skipped
+        for topic, msgtype, warning in self.selection.choose(graph, known=skip):
             offers = self._offers(topic)
             if not offers:
                 continue  # only subscribers so far: wait for a publisher (and its QoS)
             try:
                 msg_class = import_message_class(msgtype)
-                self._bag.add_topic(topic, msgtype, offers)
+                self.bag.add_topic(topic, msgtype, offers)
             except (ValueError, BagError) as exc:
-                self._skipped.add(topic)
-                self.get_logger().warning(f"not recording '{topic}': {exc}")
+                self.skipped.add(topic)
+                log.warning(f"not recording '{topic}': {exc}")
                 continue
             if warning:
-                self.get_logger().warning(warning)
+                log.warning(warning)
             self.received[topic] = 0
-            self._subscribe(topic, msgtype, msg_class, subscription_qos(offers, self._qos_depth))
-        for topic, rec in list(self._recorded.items()):
+            self._subscribe(topic, msgtype, msg_class, subscription_qos(offers, self.qos_depth))
+        for topic, rec in list(self.recorded.items()):
             offers = self._offers(topic)
             if any(not qos_compatible(rec.request, o) for o in offers):
-                request = subscription_qos(offers, self._qos_depth)
-                self.get_logger().warning(
+                request = subscription_qos(offers, self.qos_depth)
+                log.warning(
                     f"'{topic}': a publisher offers QoS the subscription cannot receive; "
                     f"re-subscribing {request.reliability}, {request.durability}"
                 )
-                self.destroy_subscription(rec.subscription)
+                self.node.destroy_subscription(rec.subscription)
                 self._subscribe(topic, rec.msgtype, rec.msg_class, request)
 
     def _subscribe(self, topic: str, msgtype: str, msg_class, request: QosSpec) -> None:
-        sub = self.create_subscription(
+        sub = self.node.create_subscription(
             msg_class, topic, self._callback(topic), rclpy_qos(request), raw=True
         )
-        self._recorded[topic] = _Recorded(msgtype, msg_class, request, sub)
-        self.get_logger().info(
+        self.recorded[topic] = _Recorded(msgtype, msg_class, request, sub)
+        self.node.get_logger().info(
             f"recording '{topic}' [{msgtype}] ({request.reliability}, {request.durability})"
         )
 
     def _callback(self, topic: str):
-        bag = self._bag
-        clock = self.get_clock()
+        bag = self.bag
+        clock = self.node.get_clock()
         received = self.received
 
         def on_message(data: bytes) -> None:
@@ -205,7 +195,7 @@ class RecorderNode(Node):
     # ------------------------------------------------------------------ state
     @property
     def recorded_topics(self) -> dict[str, str]:
-        return {t: r.msgtype for t, r in self._recorded.items()}
+        return {t: r.msgtype for t, r in self.recorded.items()}
 
     @property
     def received_total(self) -> int:

@@ -11,7 +11,7 @@ import shutil
 import signal
 import sys
 import tempfile
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 
 
@@ -88,6 +88,53 @@ def print_error(prog: str, text: object, status: int = 1) -> int:
     return status
 
 
+def input_extent(path: str | os.PathLike) -> Path:
+    """What an input protects, resolved (links followed): a bag directory, also when given as
+    its metadata.yaml or one of its storage files; any other file or directory itself."""
+    p = Path(path).resolve()
+    if p.is_file() and (p.name == "metadata.yaml" or (p.parent / "metadata.yaml").is_file()):
+        return p.parent
+    return p
+
+
+def enclosing_bag(path: str | os.PathLike) -> Path | None:
+    """The bag directory (one holding a metadata.yaml) that ``path`` is or lies in, if any."""
+    p = Path(path).resolve()
+    for d in (p, *p.parents):
+        if (d / "metadata.yaml").is_file():
+            return d
+    return None
+
+
+def _files(root: Path) -> list[Path]:
+    if root.is_file():
+        return [root]
+    return [f for f in root.rglob("*") if f.is_file()] if root.is_dir() else []
+
+
+def check_inputs_kept(
+    targets: Mapping[str, str | os.PathLike | None],
+    inputs: Iterable[str | os.PathLike | None],
+    error: type[Exception] = CliError,
+) -> None:
+    """The one check every CLI runs: no output resolves to an input, into an input bag, or
+    to a directory holding one (resolved paths, symbolic and hard links included)."""
+    extents = [(Path(i), input_extent(i)) for i in inputs if i]
+    for key, target in targets.items():
+        if not target:
+            continue
+        resolved = Path(target).resolve()
+        for given, extent in extents:
+            if resolved == extent or extent in resolved.parents or resolved in extent.parents:
+                raise error(f"--{key} '{target}' would overwrite the input '{given}'")
+            if resolved.is_file():
+                mine = resolved.stat()
+                for f in _files(extent):
+                    st = f.stat()
+                    if (st.st_dev, st.st_ino) == (mine.st_dev, mine.st_ino):
+                        raise error(f"--{key} '{target}' is a link to the input '{f}'")
+
+
 class StagedOutputs:
     """Output files (and directories, e.g. bags) staged as temporary names in their target
     directories: `reserve` creates them before the work, so an unwritable path fails early;
@@ -95,13 +142,16 @@ class StagedOutputs:
     directory it created.
 
     `directories`: key -> how to remove an existing target of that key at commit (the caller
-    decides beforehand whether it may be replaced); `tmp(key)` is then a path to create."""
+    decides beforehand whether it may be replaced); `tmp(key)` is then a path to create.
+    `inputs`: files and bags the outputs must leave alone (:func:`check_inputs_kept`; more
+    can be given later with `protect`)."""
 
     def __init__(
         self,
         targets: Mapping[str, str | os.PathLike | None],
         error: type[Exception] = CliError,
         directories: Mapping[str, Callable[[Path], object]] | None = None,
+        inputs: Iterable[str | os.PathLike | None] = (),
     ) -> None:
         self.error = error
         self.targets = {k: Path(v) for k, v in targets.items() if v}
@@ -116,6 +166,11 @@ class StagedOutputs:
             seen[resolved] = key
             if key not in self._remove and path.is_dir():
                 raise self.error(f"--{key} '{path}' is a directory")
+        self.protect(*inputs)
+
+    def protect(self, *inputs: str | os.PathLike | None) -> None:
+        """Refuse (the error type) if an output would overwrite one of ``inputs``."""
+        check_inputs_kept(self.targets, inputs, self.error)
 
     def _parent(self, path: Path) -> Path:
         parent = path.parent
@@ -246,13 +301,14 @@ def run_staged(
     expected: tuple[type[BaseException], ...] = (CliError, ValueError, OSError),
     on_failure: Callable[[], None] | None = None,
     directories: Mapping[str, Callable[[Path], object]] | None = None,
+    inputs: Iterable[str | os.PathLike | None] = (),
 ) -> tuple[int, object]:
-    """`run_cli` of `work(outputs)`, outputs = StagedOutputs(targets): every staged output is
-    discarded on any failure (after `on_failure()`)."""
+    """`run_cli` of `work(outputs)`, outputs = StagedOutputs(targets, inputs=inputs): every
+    staged output is discarded on any failure (after `on_failure()`)."""
     staged: list[StagedOutputs] = []
 
     def run():
-        staged.append(StagedOutputs(targets, CliError, directories))
+        staged.append(StagedOutputs(targets, CliError, directories, inputs))
         return work(staged[0])
 
     def failed():

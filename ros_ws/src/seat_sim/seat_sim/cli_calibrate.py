@@ -262,7 +262,8 @@ def run(args, outputs: StagedOutputs) -> dict:
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     targets = {"output": args.output, "report": args.report, "plot": args.plot, "json": args.json}
-    rc, summary = run_staged(PROG, targets, lambda outputs: run(args, outputs))
+    inputs = [args.bag, args.table, args.params_file]
+    rc, summary = run_staged(PROG, targets, lambda outputs: run(args, outputs), inputs=inputs)
     if rc:
         return rc
     print(

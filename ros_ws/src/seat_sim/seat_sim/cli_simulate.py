@@ -337,6 +337,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def work(outputs: StagedOutputs):
         seat, settings, n_total, source = configure(args)
+        outputs.protect(settings.get("replay_bag") or None, args.params_file)
         check_output(args.output, args.overwrite)
         outputs.reserve()
         if "output" in outputs.targets:

@@ -1,0 +1,121 @@
+"""Where the messages of one MCAP chunk are, for the bulk decoders (numpy, no per-message
+Python).
+
+The chunk's message index (the records after it, which rosbag2, rosbags and mcap's Writer
+write) lists every message's offset. It is outside the chunk CRC, so it is trusted only
+when it describes the CRC-checked chunk exactly: every listed record is a message of that
+channel at that log time, and the records it lists, plus non-message records (schemas,
+channels) between them, tile the chunk from its first byte to its last. Otherwise None: the
+caller reads the chunk through mcap's own record parser.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .records import gather
+
+MESSAGE_OPCODE = 0x05
+MESSAGE_INDEX_OPCODE = 0x07
+RECORD = np.dtype([("opcode", "u1"), ("length", "<u8")])  # every MCAP record starts so
+MESSAGE = np.dtype(RECORD.descr + [("channel", "<u2"), ("sequence", "<u4"), ("log_time", "<u8"), ("publish_time", "<u8")])  # fmt: skip
+INDEX = np.dtype(RECORD.descr + [("channel", "<u2"), ("entries_bytes", "<u4")])
+ENTRY = np.dtype([("log_time", "<u8"), ("offset", "<u8")])
+
+
+@dataclass
+class MessageTable:
+    """The messages of a chunk in file order: channel id, log time, and where each message's
+    data lies in the decompressed chunk."""
+
+    channel: np.ndarray  # uint16
+    log_time: np.ndarray  # int64 ns
+    start: np.ndarray  # int64, offset of the message data
+    size: np.ndarray  # int64, bytes of message data
+
+
+def _index_entries(index_records: bytes, offsets: dict[int, int], base: int):
+    """(channel ids, entries) of the chunk's message index records; None if malformed."""
+    channels, entries = [], []
+    for channel, at in offsets.items():
+        o = at - base
+        if o < 0 or o + INDEX.itemsize > len(index_records):
+            return None
+        head = np.frombuffer(index_records, INDEX, 1, o)[0]
+        nbytes = int(head["entries_bytes"])
+        if (
+            head["opcode"] != MESSAGE_INDEX_OPCODE
+            or head["channel"] != channel
+            or nbytes % ENTRY.itemsize
+            or int(head["length"]) != 6 + nbytes
+            or o + INDEX.itemsize + nbytes > len(index_records)
+        ):
+            return None
+        e = np.frombuffer(index_records, ENTRY, nbytes // ENTRY.itemsize, o + INDEX.itemsize)
+        entries.append(e)
+        channels.append(np.full(e.size, channel, np.uint16))
+    if not entries:
+        return None
+    return np.concatenate(channels), np.concatenate(entries)
+
+
+def _gaps_hold_no_messages(data: bytes, ends: np.ndarray, starts: np.ndarray) -> bool:
+    """Every gap [ends[i], starts[i]) is whole non-message records."""
+    for a, b in zip(ends.tolist(), starts.tolist(), strict=True):
+        while a < b:
+            if a + RECORD.itemsize > b:
+                return False
+            head = np.frombuffer(data, RECORD, 1, a)[0]
+            if head["opcode"] == MESSAGE_OPCODE:
+                return False
+            a += RECORD.itemsize + int(head["length"])
+        if a != b:
+            return False
+    return True
+
+
+def message_table(data: bytes, index_records: bytes, chunk_index) -> MessageTable | None:
+    """The messages of the decompressed chunk ``data`` as its message index lists them
+    (``chunk_index``: mcap's ChunkIndex), or None if the index does not describe the chunk
+    exactly."""
+    found = _index_entries(
+        index_records,
+        chunk_index.message_index_offsets,
+        chunk_index.chunk_start_offset + chunk_index.chunk_length,
+    )
+    if found is None:
+        return None
+    channel, entries = found
+    offset = entries["offset"].astype(np.int64)
+    order = np.argsort(offset, kind="stable")
+    offset, channel, log_time = offset[order], channel[order], entries["log_time"][order]
+    size = len(data)
+    if offset[0] < 0 or offset[-1] + MESSAGE.itemsize > size or np.any(np.diff(offset) <= 0):
+        return None
+    buf = np.frombuffer(data, np.uint8)
+    head = gather(buf, offset, MESSAGE.itemsize).view(MESSAGE).ravel()
+    length = head["length"]
+    if (
+        np.any(head["opcode"] != MESSAGE_OPCODE)
+        or np.any(head["channel"] != channel)
+        or np.any(head["log_time"] != log_time)
+        or np.any(length < MESSAGE.itemsize - RECORD.itemsize)
+        or np.any(length > size)
+    ):
+        return None
+    end = offset + RECORD.itemsize + length.astype(np.int64)
+    starts = np.append(offset, size)
+    ends = np.insert(end, 0, 0)
+    gap = ends != starts
+    if np.any(ends > starts) or (
+        gap.any() and not _gaps_hold_no_messages(data, ends[gap], starts[gap])
+    ):
+        return None
+    return MessageTable(
+        channel=channel,
+        log_time=log_time.astype(np.int64),
+        start=offset + MESSAGE.itemsize,
+        size=length.astype(np.int64) - (MESSAGE.itemsize - RECORD.itemsize),
+    )
