@@ -696,8 +696,11 @@ def test_full_disk_and_overwrite(graph, procs, tmp_path):
     lines = [line for line in err.splitlines() if line.startswith("record_bag: error: ")]
     assert len(lines) == 1 and "File too large" in lines[0] and "--reindex" in lines[0]
     assert not [line for line in err.splitlines() if "Traceback" in line]
+    m = re.search(r"; (\d+) of the (\d+) messages written are on disk", lines[0])
+    assert m, lines[0]
     result = bag_io.reindex(tmp_path / "full")
     assert result.counts["/full/imu"] > 100
+    assert result.message_count == int(m.group(1)) <= int(m.group(2))  # what it said
     check_bag(tmp_path / "full")
     assert rc2 == 0, err2
     counts = check_bag(old)

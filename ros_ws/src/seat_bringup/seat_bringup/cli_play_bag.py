@@ -122,12 +122,12 @@ def build_parser() -> CliParser:
 def main(argv: list[str] | None = None) -> int:
     argv, ros_args = split_ros_args(argv)
     args = build_parser().parse_args(argv)
-    stop = StopFlag().install()
     try:
         outputs = StagedOutputs({"timing-json": args.timing_json}, inputs=[args.bag])
         outputs.reserve()
     except CliError as exc:
         return print_error(PROG, str(exc))
+    stop = StopFlag().install()
     try:
         return _main(args, ros_args, stop, outputs)
     finally:

@@ -213,7 +213,8 @@ class McapFileReader:
     def messages(
         self, channels: Iterable[int], start: int | None = None, stop: int | None = None
     ) -> Iterator[tuple[int, int, bytes]]:
-        """(channel id, log time, data) of the channels in log-time order."""
+        """(channel id, log time, data) of the channels in log-time order (ties in file
+        order). A file without chunk index must be in time order (as rosbags wants it)."""
         from mcap.reader import NonSeekingReader
 
         wanted = set(channels)
@@ -221,11 +222,21 @@ class McapFileReader:
         if not topics:
             return
         self._fh.seek(0)
-        reader = self._reader if self.indexed else NonSeekingReader(self._fh, validate_crcs=True)
+        if self.indexed:
+            found = self._reader.iter_messages(topics, starting_at=start, ending_before=stop)
+        else:
+            found = NonSeekingReader(self._fh, validate_crcs=True).iter_messages(
+                topics, log_time_order=False, starting_at=start, ending_before=stop
+            )
+        last = -1
         try:
-            for _, channel, message in reader.iter_messages(
-                topics, starting_at=start, ending_before=stop
-            ):
+            for _, channel, message in found:
+                if not self.indexed and message.log_time < last:
+                    raise BagError(
+                        f"cannot read bag '{self.bag}': '{self.path.name}' has no chunk index "
+                        "and its messages are not in time order"
+                    )
+                last = message.log_time
                 if channel.id in wanted:
                     yield channel.id, message.log_time, message.data
         except BagError:
@@ -256,8 +267,14 @@ class McapFileReader:
                 self._fh.seek(index.chunk_start_offset + index.chunk_length)
                 message_index = self._fh.read(index.message_index_length)
             except Exception as exc:
-                where = f"has a corrupt chunk at byte {index.chunk_start_offset}"
-                raise self.error(exc, where) from None
+                at = index.chunk_start_offset
+                crc = type(exc).__name__ == "CRCValidationError"
+                what = (
+                    f"has a chunk at byte {at} that fails its CRC"
+                    if crc
+                    else f"has a corrupt chunk at byte {at}"
+                )
+                raise self.error(exc, what) from None
             yield index, data, message_index
 
     @staticmethod
