@@ -1,11 +1,11 @@
-"""analyze_bag wall time against a plain rosbags read of the same bag.
+"""analyze_bag wall time against a plain rosbags read of the same bag, and the reader's speed.
 
 The baseline is what any script has to do at least: rosbags' AnyReader iterating the two
 Imu topics and deserialising every message (header stamp + linear_acceleration.z into lists).
-Both are timed as fresh processes (interpreter start and imports included), alternating,
-best of --repeat; the ratio analyze_bag / baseline is printed (target <= 1.5). Then, in this
-process, the share of analyze_bag's work spent reading (bag_io, all topics in one pass, and
-its ratio to one pass per topic), analysing
+Timed as fresh processes (interpreter start and imports included), alternating, best of
+--repeat: the baseline, ``analyze_bag --json`` (target: <= 0.15 x the baseline), and the read
+alone (seat_common.bag.read_series of what analyze_bag reads). Then the reader's MB/s against
+a ``cat`` of the file, and, in this process, the shares of reading, analysing
 (analysis.analyze_records) and writing the outputs.
 
     .venv/bin/python bench/bench_analyze_bag.py [--bag BAG] [--minutes 10] [--rate 1000]
@@ -45,9 +45,17 @@ print(sum(len(v) for v in out.values()))
 """
 
 
-def timed(cmd: list[str]) -> tuple[float, str]:
+READ_ONLY = f"""
+import sys
+from seat_common import bag
+s = bag.read_series(sys.argv[1], ({FLOOR!r}, {SEAT!r}), "z", ({FREQ!r},) if sys.argv[2] else ())
+print(sum(len(s[t]) for t in ({FLOOR!r}, {SEAT!r})))
+"""
+
+
+def timed(cmd: list[str], **kw) -> tuple[float, str]:
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    proc = subprocess.run(cmd, capture_output=True, text=True, **kw)
     dt = time.perf_counter() - t0
     if proc.returncode != 0:
         sys.exit(f"bench: {' '.join(cmd[:2])} failed: {proc.stderr.strip()}")
@@ -74,6 +82,21 @@ def breakdown(bag: str, out_dir: Path, plot: bool) -> dict:
         f"  reading the 2-3 topics in one pass / one pass per topic: "
         f"{t['read (one pass)'] / per_topic:.2f} ({t['read (one pass)']:.2f} s / "
         f"{per_topic:.2f} s)"
+    )
+    size = sum(p.stat().st_size for p in Path(bag).rglob("*") if p.is_file())
+    reads = [t["read (one pass)"]]
+    for _ in range(2):
+        t0 = time.perf_counter()
+        cli_analyze_bag.read_bag(bag, FLOOR, SEAT)
+        reads.append(time.perf_counter() - t0)
+    cats = [
+        timed(["sh", "-c", 'cat "$@" > /dev/null', "cat", *map(str, Path(bag).rglob("*.*"))])[0]
+        for _ in range(3)
+    ]
+    read_mbs, cat_mbs = size / min(reads) / 1e6, size / min(cats) / 1e6
+    print(
+        f"  reader (in process, page cache warm): {read_mbs:.0f} MB/s; cat of the files: "
+        f"{cat_mbs:.0f} MB/s; reader / cat {read_mbs / cat_mbs:.2f}"
     )
     floor, seat, freq = data.floor, data.seat, data.excitation_frequency
     settings = analysis.check_settings({})
@@ -132,25 +155,28 @@ def main() -> int:
         size = sum(p.stat().st_size for p in Path(bag).rglob("*") if p.is_file())
         print(f"bag {bag}: {size / 1e6:.0f} MB")
 
+        from seat_common import bag as bag_io
+
+        with bag_io.open_bag(bag) as b:
+            has_freq = "1" if b.topics.get(FREQ) == bag_io.FLOAT64 else ""
         cmd_base = [sys.executable, "-c", BASELINE, bag]
         cmd_json = [str(VENV_BIN / "analyze_bag"), bag, "--json", str(tmp / "r.json"), "--quiet"]
+        cmd_read = [sys.executable, "-c", READ_ONLY, bag, has_freq]
         cmd_all = cmd_json + ["--csv", str(tmp / "r.csv"), "--plot", str(tmp / "r.png")]
-        base, ours, ours_all = [], [], []
+        base, ours, read, ours_all = [], [], [], []
         for _ in range(max(1, args.repeat)):
             base.append(timed(cmd_base)[0])
             ours.append(timed(cmd_json)[0])
+            read.append(timed(cmd_read)[0])
             if args.plot:
                 ours_all.append(timed(cmd_all)[0])
-        b, o = min(base), min(ours)
-        print(
-            f"baseline (AnyReader + deserialize, 2 Imu topics): {b:6.2f} s  "
-            f"(runs: {', '.join(f'{x:.2f}' for x in base)})"
-        )
-        print(
-            f"analyze_bag --json:                               {o:6.2f} s  "
-            f"(runs: {', '.join(f'{x:.2f}' for x in ours)})"
-        )
-        print(f"ratio analyze_bag / baseline: {o / b:.2f}  (target <= 1.5)")
+        b, o, r = min(base), min(ours), min(read)
+        runs = lambda xs: ", ".join(f"{x:.2f}" for x in xs)  # noqa: E731
+        print(f"baseline (AnyReader + deserialize, 2 Imu topics): {b:6.2f} s  (runs: {runs(base)})")
+        print(f"analyze_bag --json:                               {o:6.2f} s  (runs: {runs(ours)})")
+        print(f"read only (seat_common.bag, fresh process):       {r:6.2f} s  (runs: {runs(read)})")
+        print(f"ratio analyze_bag / baseline: {o / b:.3f}  (target <= 0.15)")
+        print(f"ratio read only / baseline:   {r / b:.3f}")
         if args.plot:
             a = min(ours_all)
             print(
@@ -165,6 +191,10 @@ def main() -> int:
 
         t = breakdown(bag, tmp, args.plot)
         total = sum(t.values())
+        print(
+            f"  analysis share of analyze_bag's wall time: {t['analysis'] / o:.2f}; "
+            f"reading {t['read (one pass)'] / o:.2f}"
+        )
         read = t["read (one pass)"]
         print(f"in-process breakdown ({total:.2f} s):")
         for k, v in t.items():

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Regenerate the sample bags in bags/ (committed; see bags/README.md) with the suite itself:
 #   simulate (offline seat model -> rosbag2 MCAP bag, the simulator node's topics and types)
-#   -> seat_bringup.recorder.copy_bag (re-written as zstd-compressed MCAP, same topics,
+#   -> seat_common.bag.copy_bag (re-written as zstd-compressed MCAP with chunk CRCs, same topics,
 #      definitions, offered QoS, record times and custom data)
 #   -> analyze_bag --json (the numbers bags/README.md quotes, kept as NAME.analysis.json)
 # Deterministic: the same command gives the same bags (seeded excitations, zstd).
@@ -21,7 +21,7 @@ sample() {
   "$bin/simulate" "$@" --rate "$rate" --output "$tmp/$name" --json "$out/$name.simulate.json" \
     --quiet
   "$bin/python" -c 'import sys
-from seat_bringup.recorder import copy_bag
+from seat_common.bag import copy_bag
 copy_bag(sys.argv[1], sys.argv[2], compression="zstd", overwrite=True)' \
     "$tmp/$name" "$out/$name"
   (cd "$out" && "$bin/analyze_bag" "$name" --json "$name.analysis.json" --quiet)

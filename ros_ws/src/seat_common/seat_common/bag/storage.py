@@ -93,18 +93,22 @@ class McapStorage(Storage):
             counts = f.message_counts() or {}
             for cid, ch in sorted(f.channels.items()):
                 schema = f.schemas.get(ch.schema_id)
-                t = found.setdefault(
-                    ch.topic,
-                    TopicInfo(
+                t = found.get(ch.topic)
+                if t is None:
+                    t = found[ch.topic] = TopicInfo(
                         ch.topic,
                         _schema_name(f, ch),
-                        offers=parse_offered_qos(ch.metadata.get("offered_qos_profiles")),
                         digest=ch.metadata.get("topic_type_hash", ""),
                         msgdef=schema.data.decode("utf-8") if schema else "",
                         encoding=schema.encoding if schema else "",
                         serialization_format=ch.message_encoding,
-                    ),
-                )
+                    )
+                    if info is None:  # else metadata.yaml has them, already parsed
+                        text = ch.metadata.get("offered_qos_profiles")
+                        try:
+                            t.offers = parse_offered_qos(text)
+                        except ValueError as exc:
+                            raise BagError(f"cannot read bag '{self.bag}': {exc}") from None
                 t.count += counts.get(cid, 0)
         if info is None:
             return list(found.values())
