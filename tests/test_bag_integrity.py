@@ -143,7 +143,7 @@ def write_mcap(
 ):
     """A bare MCAP (ros2 profile) from (topic, log_time, data) records with mcap's Writer;
     ``topics``: topic -> msgtype (one channel each; '/two' gets two channels)."""
-    from seat_common.bag.writer import message_definition
+    from seat_common.bag.records import message_definition
 
     topics = topics or {"/imu": IMU}
     with open(path, "wb") as fh:

@@ -4,8 +4,9 @@ Modules, one purpose each (as rosbags lays out its own): ``qos`` (the one QoS mo
 ``records`` (CDR records of the fixed-layout messages), ``metadata`` (metadata.yaml),
 ``storage_mcap`` / ``storage_sqlite3`` (one storage file), ``chunks`` (where a chunk's
 messages are, for bulk decoding), ``storage`` + ``reader`` (reading), ``writer`` and
-``split_writer`` (writing, rosbag2-style splitting), ``recovery`` (reindex), ``convert``
-(copy_bag). Nothing here imports rclpy.
+``split_writer`` (writing, rosbag2-style splitting), ``compression`` (rosbag2's zstd
+message/file compression), ``recovery`` (reindex), ``convert`` (copy_bag). docs/bags.md
+says how they work together. Nothing here imports rclpy.
 """
 
 from ..topics import STANDARD_GRAVITY
@@ -48,10 +49,11 @@ from .records import (
     float64_records,
     imu_records,
     joint_state_records,
+    message_definition,
 )
 from .recovery import ReindexResult, reindex
 from .split_writer import MIN_SPLIT_BYTES, RecordingBag, SplitPolicy
-from .writer import BagWriter, message_definition, remove_bag
+from .writer import BagWriter, remove_bag
 
 __all__ = [
     "ACCEL_MSGTYPES",

@@ -45,6 +45,17 @@ def typestore() -> Any:
     return get_typestore(Stores.ROS2_JAZZY)
 
 
+def message_definition(msgtype: str) -> tuple[str, str]:
+    """(ros2msg definition with its dependencies, RIHS01 hash) from the Jazzy typestore."""
+    from .errors import BagError
+
+    store = typestore()
+    if msgtype not in store.types:
+        raise BagError(f"unknown message type '{msgtype}' (not in the ROS 2 Jazzy typestore)")
+    msgdef, _ = store.generate_msgdef(msgtype, ros_version=2)
+    return msgdef, store.hash_rihs01(msgtype)
+
+
 # --------------------------------------------------------------------------------------------
 # argument checks
 # --------------------------------------------------------------------------------------------

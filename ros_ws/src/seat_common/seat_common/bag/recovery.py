@@ -204,7 +204,7 @@ def _note(scan: _Scan, record, on_message) -> None:
 
 
 def _topic_of(scan: _Scan, channel) -> TopicInfo:
-    from .writer import message_definition
+    from .records import message_definition
 
     schema = scan.schemas.get(channel.schema_id)
     name = schema.name if schema else ""
@@ -336,7 +336,7 @@ def _reindex_sqlite_file(file: Path, bag: _Bag) -> bool:
         enc, text = defs.get(ttype, ("ros2msg", ""))
         digest = row[5] if hashed else ""
         if not digest:
-            from .writer import message_definition
+            from .records import message_definition
 
             with suppress(BagError):
                 digest = message_definition(ttype)[1]

@@ -25,10 +25,11 @@ from typing import Any
 import numpy as np
 
 from . import records
+from .compression import compress_file, compress_message
 from .errors import BagError, reason, reindex_hint
 from .metadata import FileStats, TopicInfo, metadata_doc, write_metadata
 from .qos import QosSpec, resolve_qos
-from .records import FLOAT64, IMU, JOINT_STATE
+from .records import FLOAT64, IMU, JOINT_STATE, message_definition
 from .storage_mcap import CHUNK_BYTES, McapFileWriter
 from .storage_sqlite3 import Sqlite3FileWriter
 
@@ -67,15 +68,6 @@ def remove_bag(path: str | Path) -> bool:
     except OSError as exc:
         raise BagError(f"cannot remove bag '{p}': {reason(exc)}") from None
     return True
-
-
-def message_definition(msgtype: str) -> tuple[str, str]:
-    """(ros2msg definition with its dependencies, RIHS01 hash) from the Jazzy typestore."""
-    store = records.typestore()
-    if msgtype not in store.types:
-        raise BagError(f"unknown message type '{msgtype}' (not in the ROS 2 Jazzy typestore)")
-    msgdef, _ = store.generate_msgdef(msgtype, ros_version=2)
-    return msgdef, store.hash_rihs01(msgtype)
 
 
 def check_time(timestamp_ns: Any) -> int:
@@ -189,7 +181,7 @@ class BagDirectory:
         self._durable_before += f.added
         if self.compression == "zstd-file":
             stats = self._files[-1]
-            _compress_file(self.path / stats.name)
+            compress_file(self.path / stats.name)
             stats.name += ".zstd"
 
     def _roll(self) -> None:
@@ -302,7 +294,7 @@ class BagDirectory:
         if self.compression == "zstd-message" or (
             self.compression == "zstd" and self.storage == "sqlite3"
         ):
-            data = _zstd(data)
+            data = compress_message(data)
         self._file.write(channel, timestamp_ns, data)
         self._files[-1].add(timestamp_ns)
         self._topics[topic].count += 1
@@ -335,26 +327,6 @@ class BagDirectory:
     @property
     def files(self) -> list[Path]:
         return [self.path / f.name for f in self._files]
-
-
-def _zstd(data: bytes | memoryview) -> bytes:
-    import zstandard
-
-    return zstandard.compress(bytes(data))
-
-
-def _compress_file(path: Path) -> None:
-    """rosbag2 file compression: ``path`` -> ``path.zstd`` (the original removed)."""
-    import zstandard
-
-    target = path.with_name(path.name + ".zstd")
-    try:
-        with open(path, "rb") as src, open(target, "xb") as dst:
-            zstandard.ZstdCompressor().copy_stream(src, dst)
-    except BaseException:
-        target.unlink(missing_ok=True)
-        raise
-    path.unlink()
 
 
 class BagWriter(BagDirectory):
