@@ -425,6 +425,12 @@ def _play(argv):
     return main(argv)
 
 
+def _record(argv):
+    from seat_bringup.cli_record_bag import main
+
+    return main(argv)
+
+
 def _demo(argv):
     from seat_bringup.demo import main
 
@@ -448,6 +454,7 @@ INPUT_CASES = {  # (CLI, argv with B = the input bag, T = its directory's parent
     "simulate replay --output T": (_simulate, [*REPLAY, "B", "--output", "T", "--overwrite"]),
     "play_bag --timing-json B/t.json": (_play, ["B", "--timing-json", "B/t.json"]),
     "demo --output B": (_demo, ["--output", "B"]),
+    "record_bag -o B/new": (_record, ["/x", "-o", "B/new"]),
 }
 
 

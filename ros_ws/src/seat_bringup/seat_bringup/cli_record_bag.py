@@ -34,7 +34,16 @@ import sys
 import time
 
 from seat_common.bag import BagError, RecordingBag, SplitPolicy, reindex, remove_bag
-from seat_common.cli import CliParser, StopFlag, number_type, print_error, split_ros_args
+from seat_common.cli import (
+    CliError,
+    CliParser,
+    StopFlag,
+    check_inputs_kept,
+    enclosing_bag,
+    number_type,
+    print_error,
+    split_ros_args,
+)
 
 from . import recorder
 
@@ -184,6 +193,10 @@ def main(argv: list[str] | None = None) -> int:
         )
     except ValueError as exc:
         return print_error(PROG, str(exc), 2)
+    try:  # a new bag goes beside other bags, never into one
+        check_inputs_kept({"output": bag.path}, [enclosing_bag(bag.path.absolute().parent)])
+    except CliError as exc:
+        return print_error(PROG, str(exc))
 
     stop = StopFlag().install()
     try:

@@ -35,9 +35,13 @@ class Storage:
     def collect(self, collectors: dict[str, Any]) -> None:
         raise NotImplementedError
 
+    def verify(self) -> dict[str, int]:
+        raise NotImplementedError
+
     def deserialize(self, raw: bytes | memoryview, msgtype: str) -> Any:
+        store = self.typestore
         try:
-            return self.typestore.deserialize_cdr(raw, msgtype)
+            return store.deserialize_cdr(raw, msgtype)
         except Exception as exc:
             raise BagError(f"cannot decode {msgtype} from '{self.bag}': {reason(exc)}") from None
 

@@ -270,7 +270,7 @@ class McapFileReader:
                 at = index.chunk_start_offset
                 crc = type(exc).__name__ == "CRCValidationError"
                 what = (
-                    f"has a chunk at byte {at} that fails its CRC"
+                    f"is corrupt: its chunk at byte {at} fails its CRC check"
                     if crc
                     else f"has a corrupt chunk at byte {at}"
                 )
