@@ -181,6 +181,8 @@ def test_bag_writer_recorder_and_copy_write_chunk_crcs(compression, tmp_path):
     # what tools/make_sample_bags.sh does to old (CRC 0) sample bags
     bag_io.copy_bag(BAGS / "paper_sweep", tmp_path / "c", compression="zstd")
     assert_chunk_crcs(tmp_path / "c")
+    with pytest.raises(BagError, match="would overwrite the input"):
+        bag_io.copy_bag(tmp_path / "c", tmp_path / "c", overwrite=True)
 
 
 def test_simulate_writes_chunk_crcs(tmp_path):

@@ -18,11 +18,13 @@ def copy_bag(
 ) -> dict[str, int]:
     """Re-write a bag (any storage the reader takes) into a new bag with the same topics,
     definitions, offered QoS, record times and custom data; returns the per-topic counts.
-    Nothing is left at ``dst`` on failure."""
+    ``dst`` may not overwrite ``src``; nothing is left at ``dst`` on failure."""
+    from ..cli import check_inputs_kept
     from .errors import BagError
     from .metadata import read_metadata
 
     src_p = Path(src)
+    check_inputs_kept({"dst": dst}, [src_p], BagError)
     with open_bag(src_p) as reader:
         custom = {}
         if src_p.is_dir() and (src_p / "metadata.yaml").is_file():
