@@ -457,6 +457,18 @@ def run(args, out: Path) -> int:
             "the simulator or the analyzer did not come up",
             procs.check,
         )
+
+        def recording(topic: str) -> bool:  # the sweeps are in the bag from their start
+            infos = node.get_subscriptions_info_by_topic(f"{NS}/{topic}")
+            return any(i.node_name == "record_bag" for i in infos)
+
+        spin_until(
+            node,
+            lambda: recording("floor/imu") and recording("cushion/imu"),
+            60.0,
+            "record_bag did not subscribe to the simulator's topics",
+            procs.check,
+        )
         for name, client in node.trigger_clients.items():
             if not client.wait_for_service(timeout_sec=60.0):
                 srv = node.resolve_service_name(client.srv_name)

@@ -54,7 +54,6 @@ class _Collector:
         self.storage, self.topic, self.msgtype, self.expected = storage, topic, msgtype, expected
         self.files: list[dict[str, np.ndarray]] = []
         self.first_raw: bytes | None = None  # the first message in the final order
-        self._first_ts: int | None = None
 
     def begin_file(self) -> None:
         self._parts: list[dict[str, np.ndarray]] = []
