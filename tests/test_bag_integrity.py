@@ -31,6 +31,8 @@ from seat_common import bag as bag_io
 from seat_common.bag import BagError, BagWriter, QosSpec, RecordingBag, SplitPolicy
 from seat_common.bag.records import typestore
 
+pytestmark = pytest.mark.ros  # bag files written and read back, executables run
+
 REPO = Path(__file__).resolve().parents[1]
 BAGS = REPO / "bags"
 BIN = REPO / ".venv" / "bin"
