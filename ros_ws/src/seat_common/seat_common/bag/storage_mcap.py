@@ -292,12 +292,3 @@ class McapFileReader:
             uncompressed_size=len(data),
         )
         return [r for r in breakup_chunk(chunk) if isinstance(r, Message)]
-
-    def metadata_records(self) -> list[dict[str, str]]:
-        """The ``rosbag2`` metadata records' data, in file order."""
-        try:
-            return [
-                dict(m.metadata) for m in self._reader.iter_metadata() if m.name == METADATA_NAME
-            ]
-        except Exception:
-            return []
