@@ -157,39 +157,53 @@ class _Scan:
     channels: dict = field(default_factory=dict)
 
 
-def _records(fh, scan: _Scan, on_chunk_data=None, on_message=None):
-    """Walk the file's records; chunks are checked (CRC, decompression) and, if intact,
-    broken up for ``on_message``. Stops quietly at the first unreadable record."""
-    from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema, Statistics
-    from mcap.stream_reader import StreamReader, breakup_chunk, get_chunk_data_stream
+def _readable(fh, scan: _Scan):
+    """mcap's records of the file up to the first unreadable one (a truncated record,
+    garbage after a crash: ``scan.complete`` False then)."""
+    from mcap.stream_reader import StreamReader
 
     fh.seek(0)
-    try:
-        for record in StreamReader(fh, emit_chunks=True).records:
-            if isinstance(record, Chunk):
-                try:
-                    get_chunk_data_stream(record, validate_crc=True)
-                    inner = breakup_chunk(record) if on_message else []
-                except Exception:
-                    scan.damaged += 1
-                    scan.good_end = fh.tell()
-                    continue
-                scan.compression = scan.compression or record.compression
-                for r in inner:
-                    _note(scan, r, on_message)
-            elif isinstance(record, Schema | Channel | Message):
-                _note(scan, record, on_message)
-            elif isinstance(record, Statistics):
-                scan.statistics = record
-            elif isinstance(record, Metadata) and record.name == METADATA_NAME and on_chunk_data:
-                on_chunk_data(record.metadata.get("serialized_metadata"))
-            elif isinstance(record, Footer):
+    records = StreamReader(fh, emit_chunks=True).records
+    while True:
+        try:
+            record = next(records)
+        except StopIteration:
+            return
+        except Exception:
+            scan.complete = False
+            return
+        yield record
+
+
+def _records(fh, scan: _Scan, on_chunk_data=None, on_message=None):
+    """Walk the file's readable records; chunks are checked (CRC, decompression) and, if
+    intact, broken up for ``on_message`` (whose errors propagate)."""
+    from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema, Statistics
+    from mcap.stream_reader import breakup_chunk, get_chunk_data_stream
+
+    for record in _readable(fh, scan):
+        if isinstance(record, Chunk):
+            try:
+                get_chunk_data_stream(record, validate_crc=True)
+                inner = breakup_chunk(record) if on_message else []
+            except Exception:
+                scan.damaged += 1
                 scan.good_end = fh.tell()
-                scan.complete = True  # unless the closing magic is missing (below)
                 continue
+            scan.compression = scan.compression or record.compression
+            for r in inner:
+                _note(scan, r, on_message)
+        elif isinstance(record, Schema | Channel | Message):
+            _note(scan, record, on_message)
+        elif isinstance(record, Statistics):
+            scan.statistics = record
+        elif isinstance(record, Metadata) and record.name == METADATA_NAME and on_chunk_data:
+            on_chunk_data(record.metadata.get("serialized_metadata"))
+        elif isinstance(record, Footer):
             scan.good_end = fh.tell()
-    except Exception:  # truncated, or garbage from here on (a record half written)
-        scan.complete = False
+            scan.complete = True  # unless the closing magic is missing (_readable)
+            continue
+        scan.good_end = fh.tell()
 
 
 def _note(scan: _Scan, record, on_message) -> None:
