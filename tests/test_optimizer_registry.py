@@ -18,6 +18,8 @@ from seat_optimizer.settings import OPTIMIZER_SETTINGS
 from seat_optimizer.space import design_from_dict
 from seat_optimizer.surrogates import SURROGATES, Surrogate
 
+pytestmark = pytest.mark.unit
+
 SMALL = {
     "samples": 20,
     "accuracy_seeds": 2,

@@ -23,6 +23,8 @@ from seat_optimizer.stages.infill import dedupe
 from seat_optimizer.stages.report import design_rows
 from seat_sim.params import SeatParams
 
+pytestmark = pytest.mark.unit
+
 SMALL = {
     "samples": 12,
     "ga_population": 10,
