@@ -605,31 +605,30 @@ def test_resubscription_records_what_the_old_subscription_received(graph, tmp_pa
     here without spinning, so all 900 messages are received (acknowledged) and untaken when
     its scan re-subscribes."""
     import rclpy
+    from rclpy.node import Node
 
-    from seat_bringup.record_node import RecorderNode
+    from seat_bringup.record_node import Recorder
 
     topic = "/resub/x"
     reliable = graph.node.create_publisher(Int64, topic, RELIABLE)
-    bag = recorder.RecordingBag(tmp_path / "resub")
+    bag = bag_io.RecordingBag(tmp_path / "resub")
     bag.open()
     context = rclpy.Context()
     rclpy.init(context=context)
     node = None
     try:
-        node = RecorderNode(
-            bag, TopicSelection([topic]), discovery_interval=3600.0, context=context
-        )
+        node = Node("resub_recorder", context=context)
         wait_for(lambda: node.get_publishers_info_by_topic(topic), what="the reliable publisher")
-        node.scan()
+        rec = Recorder(node, bag, TopicSelection([topic]), discovery_interval=3600.0)
         wait_for(lambda: reliable.get_subscription_count() > 0, what="the recorder's subscription")
         for i in range(900):  # within its queue (depth 1000)
             reliable.publish(Int64(data=i))
         wait_for(lambda: reliable.wait_for_all_acked(Duration()), what="the recorder's acks")
         best_effort = graph.node.create_publisher(Int64, topic, qos_profile_sensor_data)
         wait_for(lambda: len(node.get_publishers_info_by_topic(topic)) == 2, what="both publishers")
-        node.scan()  # re-subscribes best effort
-        assert node.recorded_topics == {topic: "std_msgs/msg/Int64"}
-        assert node.received[topic] == 900
+        rec.scan()  # re-subscribes best effort
+        assert {t: r.msgtype for t, r in rec.recorded.items()} == {topic: "std_msgs/msg/Int64"}
+        assert rec.received[topic] == 900
     finally:
         if node is not None:
             node.destroy_node()

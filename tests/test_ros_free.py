@@ -1,7 +1,8 @@
 """The functional core imports without rclpy (the brief: functional core, thin ROS shell).
 
 The imports run in a fresh interpreter: in the test process the ROS tests load rclpy anyway.
-A new module goes into CORE_MODULES (must stay rclpy-free) or ROS_MODULES (the ROS shell).
+Every module is core (must stay rclpy-free) unless it is listed in ROS_MODULES (the ROS shell),
+so a new module is checked without being listed.
 """
 
 import subprocess
@@ -14,58 +15,29 @@ pytestmark = pytest.mark.ros  # fresh interpreters: ~7 s, too long for the unit 
 
 SRC = Path(__file__).resolve().parents[1] / "ros_ws" / "src"
 
-CORE_MODULES = (
-    "seat_common",
-    "seat_common.bag",
-    "seat_common.bag.core",
-    "seat_common.cli",
-    "seat_common.jsonable",
-    "seat_common.params_file",
-    "seat_common.resources",
-    "seat_common.settings",
-    "seat_common.topics",
-    "seat_common.validation",
-    "seat_sim",
-    "seat_sim.params",
-    "seat_sim.scissor",
-    "seat_sim.model",
-    "seat_sim.coulomb",
-    "seat_sim.excitations",
-    "seat_sim.simulation",
-    "seat_sim.calibration",
-    "seat_sim.rig",
-    "seat_sim.cli_simulate",
-    "seat_sim.cli_calibrate",
-    "seat_analysis",
-    "seat_analysis.ingest",
-    "seat_analysis.spectral",
-    "seat_analysis.weighting",
-    "seat_analysis.analysis",
-    "seat_analysis.plots",
-    "seat_analysis.cli_analyze_bag",
-    "seat_optimizer",
-    "seat_optimizer.problem",
-    "seat_optimizer.surrogate",
-    "seat_optimizer.pipeline",
-    "seat_optimizer.plots",
-    "seat_optimizer.cli_optimize",
-    "seat_bringup",
-    "seat_bringup.recorder",
-    "seat_bringup.player",
-    "seat_bringup.suite",
-    "seat_bringup.report",
-)
 ROS_MODULES = (  # nodes, their shared ROS helpers, the executables around them
     "seat_common.ros",
     "seat_sim.simulator_node",
     "seat_analysis.analyzer_node",
     "seat_optimizer.optimizer_node",
+    "seat_optimizer.set_parameters",
     "seat_bringup.record_node",
     "seat_bringup.cli_record_bag",
     "seat_bringup.cli_play_bag",
     "seat_bringup.cli_bringup",
     "seat_bringup.demo",
 )
+
+
+def _modules() -> set[str]:
+    """ros_ws/src/PKG/PKG/a/b.py -> PKG.a.b, PKG/PKG/a/__init__.py -> PKG.a"""
+    return {
+        ".".join(p.relative_to(SRC).with_suffix("").parts[1:]).removesuffix(".__init__")
+        for p in SRC.glob("seat_*/seat_*/**/*.py")
+    }
+
+
+CORE_MODULES = tuple(sorted(_modules() - set(ROS_MODULES)))
 
 # Imports the modules in order; prints the first one after which rclpy is loaded.
 _FIRST_TO_LOAD_RCLPY = """
@@ -111,10 +83,6 @@ def test_the_check_sees_a_module_that_loads_rclpy():
     assert rclpy_importers(modules) == ["seat_common.ros", "seat_sim.simulator_node"]
 
 
-def test_every_module_is_core_or_ros():
-    modules = {  # ros_ws/src/PKG/PKG/a/b.py -> PKG.a.b, PKG/PKG/a/__init__.py -> PKG.a
-        ".".join(p.relative_to(SRC).with_suffix("").parts[1:]).removesuffix(".__init__")
-        for p in SRC.glob("seat_*/seat_*/**/*.py")
-    }
-    assert set(CORE_MODULES).isdisjoint(ROS_MODULES)
-    assert modules == set(CORE_MODULES) | set(ROS_MODULES)
+def test_every_listed_ros_module_exists():
+    assert set(ROS_MODULES) <= _modules()
+    assert len(CORE_MODULES) > 50  # the glob found the packages
