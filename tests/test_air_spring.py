@@ -7,6 +7,8 @@ import pytest
 from seat_sim import air_spring, model
 from seat_sim.params import SeatParams
 
+pytestmark = pytest.mark.unit
+
 
 @pytest.fixture(scope="module")
 def seat():

@@ -12,6 +12,8 @@ import yaml
 from seat_sim import calibration, excitations, model, rig, table2
 from seat_sim.params import SeatParams, load_params_yaml, params_from_mapping
 
+pytestmark = pytest.mark.unit
+
 REPO = Path(__file__).resolve().parents[1]
 CONFIG = REPO / "ros_ws/src/seat_sim/config"
 TABLES = json.loads((CONFIG / "paper_tables.json").read_text())  # copy of shared/paper
@@ -65,6 +67,7 @@ def test_paper_friction_effect_at_2_to_4_hz():
     assert delta[1:] == pytest.approx([0.20, 0.13], abs=0.04)
 
 
+@pytest.mark.slow
 def test_calibrate_cli_defaults_regenerate_the_default_seat(tmp_path):
     """`calibrate paper_table1.csv --json R.json` is the command that made the default seat;
     it reports in-sample and leave-one-out errors inside issue 9's targets."""
@@ -109,6 +112,7 @@ def test_parameters_ending_on_a_bound_are_reported(tmp_path, table1):
     assert k2 and k2[0]["bound"] == 30e3 and res.params.K2 == 30e3
 
 
+@pytest.mark.ros
 @pytest.mark.parametrize(
     "argv,needle",
     [
@@ -199,6 +203,7 @@ def test_table1_numbers_in_the_docs_are_recomputed(table1):
         assert row["ours, none"].startswith(f"{n:.3f} ")
 
 
+@pytest.mark.slow  # three simulated rig sweeps
 def test_table2_numbers_in_the_docs_are_recomputed():
     """config/table2_conditions.yaml on the default seat gives the documented fit and rig
     values; one seat: C1 and heights ordered, cushion shared by all nine."""

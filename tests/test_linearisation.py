@@ -9,6 +9,8 @@ from seat_analysis import weighting
 from seat_sim import excitations, linearisation, model, rig
 from seat_sim.params import SeatParams
 
+pytestmark = pytest.mark.unit
+
 
 @pytest.fixture(scope="module")
 def seat():

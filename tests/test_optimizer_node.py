@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
+from background_node import BackgroundNode
 from diagnostic_msgs.msg import DiagnosticArray
 from node_processes import start_node, stop_node
 from rcl_interfaces.msg import Parameter as ParameterMsg
@@ -27,10 +28,12 @@ from rcl_interfaces.srv import (
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_msgs.msg import Float64MultiArray, String
 from std_srvs.srv import Trigger
+from waiting import holds_within, wait_until
 
 from seat_optimizer import pipeline
 from seat_sim.params import SeatParams, save_params_yaml
-from seat_sim.ros_common import BackgroundNode
+
+pytestmark = pytest.mark.ros
 
 BIN = Path(__file__).resolve().parents[1] / ".venv" / "bin"
 NS = "/seat"
@@ -132,24 +135,18 @@ class Probe(BackgroundNode):
                     )
 
     def wait_for(self, predicate, timeout):
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
+        def check():
             with self.lock:
-                if predicate():
-                    return True
-            time.sleep(0.01)
-        return False
+                return predicate()
+
+        return bool(holds_within(check, timeout, poll_s=0.01))
 
     def call_async(self, client, request):
         return client.call_async(request)
 
     @staticmethod
     def result(future, timeout):
-        deadline = time.monotonic() + timeout
-        while not future.done():
-            if time.monotonic() > deadline:
-                raise AssertionError(f"no answer within {timeout} s")
-            time.sleep(0.002)
+        wait_until(future.done, timeout, "an answer", poll_s=0.002)
         return future.result()
 
     def trigger(self, name, timeout=30.0):

@@ -11,8 +11,12 @@ import pytest
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 
-from seat_sim import bag_io, linearisation, model, rig
-from seat_sim.params import STANDARD_GRAVITY, SeatParams
+from seat_common import bag as bag_io
+from seat_common.topics import STANDARD_GRAVITY
+from seat_sim import linearisation, model, rig
+from seat_sim.params import SeatParams
+
+pytestmark = pytest.mark.ros
 
 SIMULATE = str(Path(__file__).resolve().parents[1] / ".venv" / "bin" / "simulate")
 JSON_KEYS = {

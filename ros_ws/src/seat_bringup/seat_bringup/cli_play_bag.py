@@ -7,26 +7,37 @@
 
 Publishes the raw CDR bytes as recorded (rclpy Publisher.publish(bytes) -> publish_raw),
 with the QoS the recording's publishers offered (player.plan_topics ->
-recorder.playback_qos), each message at its recorded time offset (scaled by 1/--rate; see
+seat_common.bag.playback_qos), each message at its recorded time offset (scaled by 1/--rate; see
 player.py for the timing method). With --restamp the header stamps become the publish time
 (see player.py). The bag may be MCAP or sqlite3, split, written by this suite, plain rosbags
 or rosbag2.
 
+Before the first message the whole bag is read once (chunk CRCs, decompression, per-topic
+counts against the metadata): a bag analyze_bag would call corrupt is refused, not played.
+
 Stop with Ctrl-C or SIGTERM. On exit a summary with the timing accuracy goes to stdout
 (``play_bag: published N messages ... timing |publish - due| median X ms, p95 Y ms ...``);
---timing-json FILE writes it as JSON. Errors: one line ``play_bag: error: ...`` on stderr,
-non-zero exit (2: usage; 1: a missing/corrupt bag, unknown topic, bad remap, ...).
+--timing-json FILE writes it as JSON (the file is reserved before playing, so an unwritable
+path fails at once). Errors: one line ``play_bag: error: ...`` on stderr, non-zero exit (2:
+usage; 1: a missing/corrupt bag, unknown topic, bad remap, unwritable --timing-json, ...).
 """
 
 from __future__ import annotations
 
-import argparse
-import math
-import signal
+import json
 import sys
 import time
 
-from seat_sim.bag_io import BagError, open_bag
+from seat_common.bag import BagError, open_bag
+from seat_common.cli import (
+    CliError,
+    CliParser,
+    StagedOutputs,
+    StopFlag,
+    number_type,
+    print_error,
+    split_ros_args,
+)
 
 from . import player
 from .recorder import import_message_class
@@ -35,29 +46,8 @@ PROG = "play_bag"
 NODE_NAME = "play_bag"
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-def _number(minimum: float, strict: bool):
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-        ok = math.isfinite(value) and (value > minimum if strict else value >= minimum)
-        if not ok:
-            raise argparse.ArgumentTypeError(
-                f"must be {'>' if strict else '>='} {minimum:g}, got {text}"
-            )
-        return value
-
-    return parse
-
-
-def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(
+def build_parser() -> CliParser:
+    p = CliParser(
         prog=PROG,
         description="Publish a rosbag2 bag's topics with their recorded timing and QoS.",
         epilog="ROS arguments go after --ros-args.",
@@ -74,14 +64,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "-r",
         "--rate",
-        type=_number(0.0, True),
+        type=number_type(0.0, strict=True),
         default=1.0,
         metavar="FACTOR",
         help="playback speed factor (default 1)",
     )
     p.add_argument(
         "--start-offset",
-        type=_number(0.0, False),
+        type=number_type(0.0),
         default=0.0,
         metavar="S",
         help="start S seconds into the bag",
@@ -89,7 +79,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-l", "--loop", action="store_true", help="play again and again")
     p.add_argument(
         "--clock",
-        type=_number(0.0, True),
+        type=number_type(0.0, strict=True),
         nargs="?",
         const=player.DEFAULT_CLOCK_HZ,
         metavar="HZ",
@@ -103,14 +93,14 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--delay",
-        type=_number(0.0, False),
+        type=number_type(0.0),
         default=0.0,
         metavar="S",
         help="wait S seconds after creating the publishers (discovery)",
     )
     p.add_argument(
         "--wait-for-subscribers",
-        type=_number(0.0, False),
+        type=number_type(0.0),
         nargs="?",
         const=10.0,
         metavar="S",
@@ -119,7 +109,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--qos-depth",
-        type=int,
+        type=number_type(1, integer=True),
         default=100,
         metavar="N",
         help="publisher depth when the recording does not say (default 100)",
@@ -129,39 +119,27 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _error(text: str, status: int = 1) -> int:
-    print(f"{PROG}: error: {' '.join(str(text).split())}", file=sys.stderr)
-    return status
-
-
-class _Stop:
-    def __init__(self) -> None:
-        self.signal: int | None = None
-
-    def __call__(self, signum, frame) -> None:
-        self.signal = signum
-
-    def requested(self) -> bool:
-        return self.signal is not None
-
-
 def main(argv: list[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if "--ros-args" in argv:
-        i = argv.index("--ros-args")
-        argv, ros_args = argv[:i], argv[i:]
-    else:
-        ros_args = []
+    argv, ros_args = split_ros_args(argv)
     args = build_parser().parse_args(argv)
-    if args.qos_depth < 1:
-        return _error(f"--qos-depth must be >= 1, got {args.qos_depth}", 2)
-    stop = _Stop()
-    signal.signal(signal.SIGINT, stop)
-    signal.signal(signal.SIGTERM, stop)
+    try:
+        outputs = StagedOutputs({"timing-json": args.timing_json}, inputs=[args.bag])
+        outputs.reserve()
+    except CliError as exc:
+        return print_error(PROG, str(exc))
+    stop = StopFlag().install()
+    try:
+        return _main(args, ros_args, stop, outputs)
+    finally:
+        outputs.discard()
+
+
+def _main(args, ros_args, stop: StopFlag, outputs: StagedOutputs) -> int:
     try:
         reader = open_bag(args.bag)
+        reader.verify()
     except BagError as exc:
-        return _error(str(exc))
+        return print_error(PROG, str(exc))
     try:
         try:
             plans = player.plan_topics(reader, args.topics, args.remap, args.qos_depth)
@@ -177,13 +155,13 @@ def main(argv: list[str] | None = None) -> int:
                 clock_hz=args.clock or 0.0,
             )
         except (BagError, ValueError) as exc:
-            return _error(str(exc))
-        return _play(engine, plans, classes, args, ros_args, stop)
+            return print_error(PROG, str(exc))
+        return _play(engine, plans, classes, args, ros_args, stop, outputs)
     finally:
         reader.close()
 
 
-def _play(engine: player.Player, plans, classes, args, ros_args, stop: _Stop) -> int:
+def _play(engine: player.Player, plans, classes, args, ros_args, stop, outputs) -> int:
     import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rclpy.serialization import deserialize_message, serialize_message
@@ -203,7 +181,7 @@ def _play(engine: player.Player, plans, classes, args, ros_args, stop: _Stop) ->
             )
             node = rclpy.create_node(NODE_NAME, context=context, start_parameter_services=False)
         except Exception as exc:
-            return _error(f"cannot start: {exc}")
+            return print_error(PROG, f"cannot start: {exc}")
         pubs = [
             node.create_publisher(cls, plan.out_topic, rclpy_qos(plan.qos))
             for plan, cls in zip(plans, classes, strict=True)
@@ -264,7 +242,12 @@ def _play(engine: player.Player, plans, classes, args, ros_args, stop: _Stop) ->
 
         result = None
         if not stop.requested():
-            result = engine.run(emit, emit_clock if clock_pub is not None else None, stop.requested)
+            try:
+                result = engine.run(
+                    emit, emit_clock if clock_pub is not None else None, stop.requested
+                )
+            except BagError as exc:  # the bag broke while playing: one line
+                return print_error(PROG, str(exc))
             for p, plan in zip(pubs, plans, strict=True):
                 if plan.qos.reliability == "reliable":
                     from rclpy.duration import Duration
@@ -280,9 +263,11 @@ def _play(engine: player.Player, plans, classes, args, ros_args, stop: _Stop) ->
     extra = {"rate": args.rate, "topics": [p.out_topic for p in plans]}
     if args.timing_json:
         try:
-            player.write_timing_json(args.timing_json, result, extra)
-        except OSError as exc:
-            return _error(f"cannot write '{args.timing_json}': {exc.strerror or exc}")
+            doc = player.timing_doc(result, extra)
+            outputs.write_text("timing-json", json.dumps(doc, indent=2) + "\n")
+            outputs.commit()
+        except CliError as exc:
+            return print_error(PROG, str(exc))
     if not args.quiet:
         how = "stopped" if result.stopped else "done"
         print(

@@ -7,7 +7,7 @@
 
 Default topics: the simulator's and the analyzer's of INTERFACES.md under --namespace
 (default /seat) and /diagnostics. The bag is MCAP (``-s sqlite3`` on request), metadata
-version 9, with message definitions and the publishers' offered QoS (see recorder.py and
+version 9, with message definitions and the publishers' offered QoS (see seat_common.bag and
 record_node.py for what is stored and how QoS and discovery work).
 
 Stop with Ctrl-C (SIGINT) or SIGTERM (or --duration): the bag is closed cleanly, every
@@ -15,7 +15,8 @@ message received is in it, metadata.yaml is complete, and a summary line
 ``record_bag: recorded N messages (received N) ...`` goes to stdout.
 
 Splitting (--max-bag-size BYTES, --max-bag-duration S): rosbag2 style, NAME_0.mcap,
-NAME_1.mcap, ... in the one bag directory with one metadata.yaml listing every file.
+NAME_1.mcap, ... in the one bag directory with one metadata.yaml listing every file. Sizes
+below 128 KiB and durations below 0.1 s are refused (a file per few messages loses data).
 
 After SIGKILL the files hold everything up to the last flushed chunk (--flush-interval,
 default 1 s) but no metadata; ``record_bag --reindex BAG`` rebuilds it (repairing a
@@ -24,60 +25,33 @@ truncated MCAP file) and prints what it found.
 Errors: one line ``record_bag: error: ...`` on stderr and a non-zero exit (2: usage, 1: an
 existing bag without --overwrite, an unwritable path, a full disk, ...). A bag that could
 not be created is not left behind; one the disk stopped mid-way keeps what was written
-(reindex it).
+(reindex it; the error says how many messages that recovers).
 """
 
 from __future__ import annotations
 
-import argparse
-import math
-import signal
 import sys
 import time
 
+from seat_common.bag import BagError, RecordingBag, SplitPolicy, reindex, remove_bag
+from seat_common.cli import (
+    CliError,
+    CliParser,
+    StopFlag,
+    check_inputs_kept,
+    enclosing_bag,
+    number_type,
+    print_error,
+    split_ros_args,
+)
+
 from . import recorder
-from .recorder import BagError
 
 PROG = "record_bag"
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str):
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-def _positive(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-    return value
-
-
-def _non_negative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
-    return value
-
-
-def _non_negative(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text}")
-    return value
-
-
-def build_parser() -> argparse.ArgumentParser:
-    p = _Parser(
+def build_parser() -> CliParser:
+    p = CliParser(
         prog=PROG,
         description="Record topics to a rosbag2 bag (MCAP or sqlite3, "
         "metadata version 9, message definitions and offered QoS stored).",
@@ -128,22 +102,22 @@ def build_parser() -> argparse.ArgumentParser:
     )
     out.add_argument(
         "--max-bag-size",
-        type=_non_negative_int,
+        type=number_type(0, integer=True),
         default=0,
         metavar="BYTES",
-        help="split when a file reaches BYTES (0 = never)",
+        help="split when a file reaches BYTES (0 = never; at least 131072)",
     )
     out.add_argument(
         "--max-bag-duration",
-        type=_non_negative,
+        type=number_type(0.0),
         default=0.0,
         metavar="S",
-        help="split when a file spans S seconds (0 = never)",
+        help="split when a file spans S seconds (0 = never; at least 0.1)",
     )
     out.add_argument("--overwrite", action="store_true", help="replace an existing bag")
     out.add_argument(
         "--flush-interval",
-        type=_positive,
+        type=number_type(0.0, strict=True),
         default=1.0,
         metavar="S",
         help="close the MCAP chunk / commit sqlite3 this often: what a crash can lose (default 1)",
@@ -154,21 +128,21 @@ def build_parser() -> argparse.ArgumentParser:
     )
     run.add_argument(
         "--discovery-interval",
-        type=_positive,
+        type=number_type(0.0, strict=True),
         default=0.25,
         metavar="S",
         help="re-scan the graph for new topics this often (default 0.25)",
     )
     run.add_argument(
         "--qos-depth",
-        type=int,
+        type=number_type(1, integer=True),
         default=1000,
         metavar="N",
         help="subscription queue depth (default 1000)",
     )
     run.add_argument(
         "--duration",
-        type=_positive,
+        type=number_type(0.0, strict=True),
         metavar="S",
         help="stop (cleanly) after S seconds of wall time",
     )
@@ -179,35 +153,17 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _error(text: str, status: int = 1) -> int:
-    print(f"{PROG}: error: {' '.join(str(text).split())}", file=sys.stderr)
-    return status
-
-
 def _reindex(path: str) -> int:
     try:
-        result = recorder.reindex(path)
+        result = reindex(path)
     except BagError as exc:
-        return _error(str(exc))
+        return print_error(PROG, str(exc))
     print(f"{PROG}: reindexed {result.summary()}")
     return 0
 
 
-class _Stop:
-    def __init__(self) -> None:
-        self.signal: int | None = None
-
-    def __call__(self, signum, frame) -> None:
-        self.signal = signum
-
-
 def main(argv: list[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if "--ros-args" in argv:
-        i = argv.index("--ros-args")
-        argv, ros_args = argv[:i], argv[i:]
-    else:
-        ros_args = []
+    argv, ros_args = split_ros_args(argv)
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.reindex:
@@ -215,8 +171,6 @@ def main(argv: list[str] | None = None) -> int:
         if extra:
             parser.error("--reindex takes only the bag")
         return _reindex(args.reindex)
-    if args.qos_depth < 1:
-        parser.error(f"--qos-depth must be >= 1, got {args.qos_depth}")
     try:
         topics = args.topics or (
             [] if (args.all or args.regex) else recorder.default_topics(args.namespace)
@@ -228,8 +182,8 @@ def main(argv: list[str] | None = None) -> int:
             exclude=args.exclude_regex,
             include_hidden=args.include_hidden_topics,
         )
-        split = recorder.SplitPolicy.from_options(args.max_bag_size, args.max_bag_duration)
-        bag = recorder.RecordingBag(
+        split = SplitPolicy.from_options(args.max_bag_size, args.max_bag_duration)
+        bag = RecordingBag(
             args.output or recorder.default_bag_name(),
             storage=args.storage,
             compression=args.compression,
@@ -238,25 +192,27 @@ def main(argv: list[str] | None = None) -> int:
             flush_interval_s=args.flush_interval,
         )
     except ValueError as exc:
-        return _error(str(exc), 2)
+        return print_error(PROG, str(exc), 2)
+    try:  # a new bag goes beside other bags, never into one
+        check_inputs_kept({"output": bag.path}, [enclosing_bag(bag.path.absolute().parent)])
+    except CliError as exc:
+        return print_error(PROG, str(exc))
 
-    stop = _Stop()
-    signal.signal(signal.SIGINT, stop)
-    signal.signal(signal.SIGTERM, stop)
+    stop = StopFlag().install()
     try:
         bag.open()
     except BagError as exc:
-        return _error(str(exc))
+        return print_error(PROG, str(exc))
     return _record(bag, selection, args, ros_args, stop)
 
 
-def _record(bag, selection, args, ros_args, stop: _Stop) -> int:
+def _record(bag, selection, args, ros_args, stop: StopFlag) -> int:
     import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.parameter import Parameter
     from rclpy.signals import SignalHandlerOptions
 
-    from .record_node import RecorderNode
+    from .record_node import NODE_NAME, Recorder
 
     context = rclpy.Context()
     node = None
@@ -269,28 +225,31 @@ def _record(bag, selection, args, ros_args, stop: _Stop) -> int:
                 signal_handler_options=SignalHandlerOptions.NO,
             )
             overrides = [Parameter("use_sim_time", value=True)] if args.use_sim_time else []
-            node = RecorderNode(
+            node = rclpy.create_node(
+                NODE_NAME,
+                context=context,
+                parameter_overrides=overrides,
+                start_parameter_services=False,
+            )
+            rec = Recorder(
+                node,
                 bag,
                 selection,
                 discovery_interval=args.discovery_interval,
                 qos_depth=args.qos_depth,
-                context=context,
-                parameter_overrides=overrides,
             )
         except Exception as exc:  # bad --ros-args, rmw failure: nothing recorded yet
             bag.abort()
-            from seat_sim.bag_io import remove_bag
-
             try:
                 remove_bag(bag.path)
             except BagError:
                 pass
-            return _error(f"cannot start: {exc}")
+            return print_error(PROG, f"cannot start: {exc}")
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         deadline = None if args.duration is None else time.monotonic() + args.duration
         try:
-            while stop.signal is None and context.ok():
+            while not stop.requested() and context.ok():
                 if deadline is not None and time.monotonic() >= deadline:
                     break
                 executor.spin_once(timeout_sec=0.05)
@@ -306,18 +265,18 @@ def _record(bag, selection, args, ros_args, stop: _Stop) -> int:
             failure = _write_failure(bag, exc)
         finally:
             executor.shutdown(timeout_sec=0)
-        received = node.received_total
-        missing = selection.missing(node.recorded_topics)
+        received = rec.received_total
+        missing = selection.missing(rec.recorded_topics)
     finally:
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown(context=context)
     if failure is not None:
-        return _error(failure)
+        return print_error(PROG, failure)
     try:
         files = bag.close()
     except BagError as exc:
-        return _error(str(exc))
+        return print_error(PROG, str(exc))
     if missing and args.topics:
         print(f"{PROG}: warning: never saw {', '.join(missing)}", file=sys.stderr)
     if not args.quiet:
@@ -330,13 +289,14 @@ def _record(bag, selection, args, ros_args, stop: _Stop) -> int:
 
 
 def _write_failure(bag, exc: BaseException) -> str:
-    """The disk refused a write: keep what is there, say how to rebuild the metadata."""
+    """The disk refused a write: keep what is there, say what a reindex recovers."""
     reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-    kept = bag.message_count
+    kept, given = bag.durable_count, bag.message_count
     bag.abort()
+    lost = f", the last {given - kept} were lost" if given > kept else ""
     return (
-        f"cannot write bag '{bag.path}': {reason}; {kept} messages were written before "
-        f"(rebuild the metadata with: {PROG} --reindex {bag.path})"
+        f"cannot write bag '{bag.path}': {reason}; {kept} of the {given} messages written "
+        f"are on disk{lost} (recover them with: {PROG} --reindex {bag.path})"
     )
 
 

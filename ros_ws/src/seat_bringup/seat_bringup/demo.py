@@ -16,7 +16,6 @@ service that does not answer in time).
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import os
@@ -35,22 +34,16 @@ from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
-from seat_optimizer.pipeline import OPTIMIZER_SETTINGS
+from seat_common.cli import CliError, CliParser, check_inputs_kept, enclosing_bag, print_error
+from seat_optimizer.presets import PRESETS
+from seat_optimizer.settings import OPTIMIZER_SETTINGS
 
 from . import report
 
 PROG = "demo"
 OPTIMIZER_FRICTION = OPTIMIZER_SETTINGS["friction"].default
-# the optimizer's improved pipeline (seat_optimizer.pipeline.IMPROVED_OVERRIDES): GP
-# surrogate with infill rounds, as ROS parameters
-IMPROVED_PIPELINE = {
-    "surrogate": "gp",
-    "gp_kernel": "matern32",
-    "samples": 20,
-    "infill_rounds": 6,
-    "infill_points": 5,
-    "verify_points": 30,
-}
+# the optimizer's improved pipeline (GP surrogate with infill rounds), as ROS parameters
+IMPROVED_PIPELINE = PRESETS["improved"]
 NS = "/seat"
 DRAIN_S = 1.0  # wall time the analyzer gets to take samples in flight before its reset
 RECORD_SLACK_S = 0.05  # analyzer record longer than the stage by more: it held older samples
@@ -362,7 +355,7 @@ def _intake(st: report.StageMeasurement) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
+    ap = CliParser(prog=PROG, description=__doc__.split("\n\n")[0])
     ap.add_argument("--output", default="out", help="output folder (default out/)")
     ap.add_argument(
         "--sweep-duration",
@@ -384,23 +377,21 @@ def main(argv=None) -> int:
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
     if not (args.sweep_duration >= 20 and args.rate >= 100 and args.speed > 0):
-        print(
-            f"{PROG}: error: need --sweep-duration >= 20, --rate >= 100, --speed > 0",
-            file=sys.stderr,
-        )
-        return 2
+        return print_error(PROG, "need --sweep-duration >= 20, --rate >= 100, --speed > 0", 2)
     out = Path(args.output)
+    try:  # the demo reads the bag it records; it writes into no other bag
+        check_inputs_kept({"output": out}, [enclosing_bag(out)])
+    except CliError as exc:
+        return print_error(PROG, exc)
     try:
         out.mkdir(parents=True, exist_ok=True)
         (out / "logs").mkdir(exist_ok=True)
     except OSError as exc:
-        print(f"{PROG}: error: cannot create {out}: {exc.strerror}", file=sys.stderr)
-        return 1
+        return print_error(PROG, f"cannot create {out}: {exc.strerror}")
     try:
         return run(args, out)
     except DemoError as exc:
-        print(f"{PROG}: error: {exc}", file=sys.stderr)
-        return 1
+        return print_error(PROG, exc)
 
 
 def run(args, out: Path) -> int:
@@ -463,6 +454,18 @@ def run(args, out: Path) -> int:
             ),
             60.0,
             "the simulator or the analyzer did not come up",
+            procs.check,
+        )
+
+        def recording(topic: str) -> bool:  # the sweeps are in the bag from their start
+            infos = node.get_subscriptions_info_by_topic(f"{NS}/{topic}")
+            return any(i.node_name == "record_bag" for i in infos)
+
+        spin_until(
+            node,
+            lambda: recording("floor/imu") and recording("cushion/imu"),
+            60.0,
+            "record_bag did not subscribe to the simulator's topics",
             procs.check,
         )
         for name, client in node.trigger_clients.items():

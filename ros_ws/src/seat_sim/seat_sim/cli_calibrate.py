@@ -14,40 +14,37 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from seat_common.cli import CliError, CliParser, StagedOutputs, run_staged
+from seat_common.resources import config_path
+from seat_common.settings import parse_overrides
+from seat_common.topics import CUSHION_TOPIC, FLOOR_TOPIC, absolute
 
 from . import calibration, linearisation, model
 from .calibration import FOAM_DAMPING_RATIO
 from .params import (
     FRICTION_MODES,
+    PARAM_SPECS,
     SeatParams,
-    load_ros_parameters,
+    load_params_yaml,
     params_from_mapping,
-    parse_value,
     save_params_yaml,
 )
-from .resources import config_path
-from .staged_outputs import run_cli
 
 PROG = "calibrate"
 
 
-class CliError(Exception):
-    pass
-
-
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
+    ap = CliParser(prog=PROG, description=__doc__.split("\n\n")[0])
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("table", nargs="?", help="CSV with columns frequency_hz,tr")
     src.add_argument("--bag", help="rosbag2 bag with floor and seat accelerations")
-    ap.add_argument("--floor-topic", default="/seat/floor/imu")
-    ap.add_argument("--seat-topic", default="/seat/cushion/imu")
+    ap.add_argument("--floor-topic", default=absolute(FLOOR_TOPIC))
+    ap.add_argument("--seat-topic", default=absolute(CUSHION_TOPIC))
     ap.add_argument(
         "--excitation",
         choices=("sine", "sweep", "rms_sweep"),
@@ -138,15 +135,9 @@ def _excitation(args, table_path: Path | None) -> dict:
 
 
 def _base_params(args) -> SeatParams:
-    values = {}
-    params_file = args.params_file or config_path("seat_geometry.yaml")
-    values.update(load_ros_parameters(params_file))
-    values = {k: v for k, v in values.items() if k in SeatParams.__dataclass_fields__}
-    for item in args.overrides:
-        name, sep, text = item.partition("=")
-        if not sep:
-            raise CliError(f"-p needs NAME=VALUE, got '{item}'")
-        values[name] = parse_value(name, text)
+    params_file = args.params_file or config_path("seat_sim", "seat_geometry.yaml")
+    values = load_params_yaml(params_file)
+    values.update(parse_overrides(args.overrides, PARAM_SPECS, "seat parameter"))
     if args.friction:
         values["friction"] = args.friction
     return params_from_mapping(values)
@@ -169,7 +160,7 @@ def _bounds(args) -> dict:
 
 def _load_table(args) -> calibration.MeasuredTable:
     if args.bag:
-        from . import bag_io
+        from seat_common import bag as bag_io
 
         try:
             series = bag_io.read_series(args.bag, (args.floor_topic, args.seat_topic))
@@ -247,20 +238,8 @@ def write_plot(path: Path, result: calibration.CalibrationResult, compare: dict)
     ax.grid(True, alpha=0.3)
     ax.legend()
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, format="png")
     plt.close(fig)
-
-
-def _atomic_write(path: Path, writer) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        writer(Path(tmp))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _cushion_ratio(args) -> float | None:
@@ -287,7 +266,7 @@ def _stats(errors) -> dict:
     return {"mean_pct": float(e.mean()), "max_pct": float(e.max()), "errors_pct": e.tolist()}
 
 
-def run(args) -> dict:
+def run(args, outputs: StagedOutputs) -> dict:
     base = _base_params(args)
     free = [n.strip() for n in args.free.split(",") if n.strip()]
     if not free:
@@ -299,6 +278,7 @@ def run(args) -> dict:
     ratio = _cushion_ratio(args)
     if ratio is not None and "C2" in free:
         ratio = None  # C2 itself is fitted
+    outputs.reserve()
     table = _load_table(args)
     bounds = _bounds(args)
     result = calibration.fit_table(
@@ -326,29 +306,20 @@ def run(args) -> dict:
         compare["same seat, friction none"] = calibration.model_transmissibility(
             result.params.replace(friction="none"), table
         )
-    outputs = []
-    if args.output:
-        outputs.append(
-            (
-                Path(args.output),
-                lambda p: save_params_yaml(
-                    p,
-                    result.params,
-                    header=f"seat calibrated by: calibrate {' '.join(sys.argv[1:])}\n"
-                    f"mean |error| {result.mean_error_pct:.2f} %, max "
-                    f"{result.max_error_pct:.2f} %"
-                    + (
-                        f"; leave-one-out mean {loo['mean_pct']:.2f} %, max {loo['max_pct']:.2f} %"
-                        if loo
-                        else ""
-                    ),
-                ),
-            )
+    header = (
+        f"seat calibrated by: calibrate {' '.join(sys.argv[1:])}\n"
+        f"mean |error| {result.mean_error_pct:.2f} %, max {result.max_error_pct:.2f} %"
+        + (
+            f"; leave-one-out mean {loo['mean_pct']:.2f} %, max {loo['max_pct']:.2f} %"
+            if loo
+            else ""
         )
+    )
+    outputs.write_with("output", lambda p: save_params_yaml(p, result.params, header=header))
     if args.report:
-        outputs.append((Path(args.report), lambda p: write_report(p, result, compare)))
+        outputs.write_with("report", lambda p: write_report(p, result, compare))
     if args.plot:
-        outputs.append((Path(args.plot), lambda p: write_plot(p, result, compare)))
+        outputs.write_with("plot", lambda p: write_plot(p, result, compare))
     summary = {
         "source": table.source,
         "friction": result.friction,
@@ -370,28 +341,22 @@ def run(args) -> dict:
     if result.fitted_fast is not None:
         summary["harmonic_balance"] = result.fitted_fast.tolist()
     if args.json:
-        outputs.append((Path(args.json), lambda p: p.write_text(json.dumps(summary, indent=2))))
-    written = []
-    try:
-        for path, writer in outputs:
-            _atomic_write(path, writer)
-            written.append(path)
-    except BaseException:
-        for path in written:
-            path.unlink(missing_ok=True)
-        raise
+        outputs.write_text("json", json.dumps(summary, indent=2))
+    outputs.commit()
     return summary
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
-    rc, summary = run_cli(PROG, lambda: run(args), (CliError, ValueError, OSError))
+    targets = {"output": args.output, "report": args.report, "plot": args.plot, "json": args.json}
+    inputs = [args.bag, args.table, args.params_file]
+    rc, summary = run_staged(PROG, targets, lambda outputs: run(args, outputs), inputs=inputs)
     if rc:
         return rc
     for line in summary["warnings"]:
         print(f"{PROG}: WARN {line}", file=sys.stderr)
     loo = summary["leave_one_out"]
-    targets = [t for t in (args.output, args.json) if t]
+    written = [t for t in (args.output, args.json) if t]
     print(
         f"{PROG}: fitted {', '.join(summary['free'])} ({summary['friction']}): mean |error| "
         f"{summary['mean_error_pct']:.2f} %, max {summary['max_error_pct']:.2f} %"
@@ -400,7 +365,7 @@ def main(argv=None) -> int:
             if loo
             else ""
         )
-        + (f" -> {', '.join(targets)}" if targets else "")
+        + (f" -> {', '.join(written)}" if written else "")
     )
     return 0
 

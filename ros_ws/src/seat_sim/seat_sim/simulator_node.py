@@ -2,7 +2,8 @@
 
 Thin ROS shell over seat_sim.model (make_simulator), seat_sim.simulation (excitation source,
 statistics) and seat_sim.params: it declares the parameters of params.PARAM_SPECS and
-simulation.RUN_SETTINGS, validates changes with the same core checks, and turns each batch
+simulation.run_settings() (the excitation parameters come from the excitation registry),
+validates changes with the same core checks, and turns each batch
 of samples into messages.
 
 Topics (relative to the node namespace, default /seat), sensor-data QoS (best effort,
@@ -56,55 +57,24 @@ from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
-from . import model, simulation
-from .params import PARAM_SPECS, STANDARD_GRAVITY, SeatParams, params_from_mapping
-from .ros_common import (
-    coerce_integers,
-    declare_parameter_table,
+from seat_common import topics
+from seat_common.ros import (
+    declare_settings,
     diagnostic_array,
-    parameter_descriptor,
     run_node,
     stage_parameters,
+    watch_parameters,
 )
+from seat_common.settings import check_setting
+from seat_common.topics import STANDARD_GRAVITY
+
+from . import model, simulation
+from .params import PARAM_SPECS, SeatParams, params_from_mapping
 
 NODE_NAME = "simulator"
 STATUS_NAME = "seat_sim: simulator"
 HISTORY_DEPTH = simulation.HISTORY_DEPTH
 _NS = 1_000_000_000
-_SEAT_DEFAULTS = SeatParams().to_dict()
-
-
-def _parameter_table() -> dict[str, tuple]:
-    """name -> (default, descriptor) of every parameter of the node."""
-    table = {}
-    for name, spec in PARAM_SPECS.items():
-        table[name] = (
-            _SEAT_DEFAULTS[name],
-            parameter_descriptor(
-                name,
-                spec.description,
-                spec.unit,
-                _SEAT_DEFAULTS[name],
-                spec.minimum,
-                spec.maximum,
-                spec.choices,
-            ),
-        )
-    for name, spec in simulation.RUN_SETTINGS.items():
-        table[name] = (
-            spec.default,
-            parameter_descriptor(
-                name,
-                spec.description,
-                spec.unit,
-                spec.default,
-                spec.minimum,
-                spec.maximum,
-                spec.choices,
-                spec.read_only,
-            ),
-        )
-    return table
 
 
 @dataclass
@@ -120,10 +90,13 @@ class _Plan:
 
 class SimulatorNode(Node):
     def __init__(self, **kwargs) -> None:
-        kwargs.setdefault("namespace", simulation.DEFAULT_NAMESPACE)
+        kwargs.setdefault("namespace", topics.DEFAULT_NAMESPACE)
         super().__init__(NODE_NAME, **kwargs)
-        self._double_params = declare_parameter_table(self, _parameter_table())
-        plan = self._plan(self._values(), initial=True)
+        self._run_specs = simulation.run_settings()
+        self._excitation_settings = set(simulation.excitation_settings())
+        specs = {**PARAM_SPECS, **self._run_specs}
+        self._double_params, values = declare_settings(self, specs)
+        plan = self._plan(values, initial=True)
 
         self._seat = plan.seat
         self._simulator = plan.simulator
@@ -137,10 +110,10 @@ class SimulatorNode(Node):
             reliability=qos_profile_sensor_data.reliability,
             durability=qos_profile_sensor_data.durability,
         )
-        self._pub_floor = self.create_publisher(Imu, simulation.FLOOR_TOPIC, qos)
-        self._pub_cushion = self.create_publisher(Imu, simulation.CUSHION_TOPIC, qos)
-        self._pub_joints = self.create_publisher(JointState, simulation.JOINTS_TOPIC, qos)
-        self._pub_freq = self.create_publisher(Float64, simulation.FREQUENCY_TOPIC, qos)
+        self._pub_floor = self.create_publisher(Imu, topics.FLOOR_TOPIC, qos)
+        self._pub_cushion = self.create_publisher(Imu, topics.CUSHION_TOPIC, qos)
+        self._pub_joints = self.create_publisher(JointState, topics.JOINTS_TOPIC, qos)
+        self._pub_freq = self.create_publisher(Float64, topics.FREQUENCY_TOPIC, qos)
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._pub_clock = None
         self._msgs = self._make_messages()
@@ -166,11 +139,9 @@ class SimulatorNode(Node):
 
         self._timer = self.create_timer(plan.values["tick_period"], self._on_tick)
         self.create_timer(1.0, self._publish_diagnostics)
-        self.add_pre_set_parameters_callback(
-            lambda params: coerce_integers(params, self._double_params)
+        watch_parameters(
+            self, self._double_params, self._on_set_parameters, self._on_parameters_set
         )
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.add_post_set_parameters_callback(self._on_parameters_set)
         self._update_clock_publisher()
         self.get_logger().info(
             f"{self._source.kind} excitation at {self._rate:g} Hz, friction "
@@ -179,21 +150,15 @@ class SimulatorNode(Node):
         )
 
     # ------------------------------------------------------------------ parameters
-    def _values(self) -> dict:
-        return {
-            name: self.get_parameter(name).value
-            for name in (*PARAM_SPECS, *simulation.RUN_SETTINGS)
-        }
-
     def _plan(self, values: dict, initial: bool = False) -> _Plan:
         """Validate a complete set of parameter values; build what has to change."""
-        for name in simulation.RUN_SETTINGS:
-            simulation.check_setting(name, values[name])
+        for name in self._run_specs:
+            check_setting(name, values[name], self._run_specs)
         seat = params_from_mapping({k: values[k] for k in PARAM_SPECS})
         plan = _Plan(values=values, seat=seat)
         old = None if initial else self._values_now
         changed = set(values) if old is None else {k for k in values if values[k] != old[k]}
-        if changed & {"rate", *simulation.EXCITATION_SETTINGS}:
+        if changed & {"rate", *self._excitation_settings}:
             plan.source = simulation.build_source(values, values["rate"])
         family_changed = old is not None and (
             (seat.friction in model.LINEAR_MODES) != (old["friction"] in model.LINEAR_MODES)
@@ -282,7 +247,7 @@ class SimulatorNode(Node):
             m.orientation_covariance[0] = -1.0  # orientation unknown
             m.orientation.w = 1.0
             imus.append(m)
-        js = JointState(name=list(simulation.JOINT_NAMES))
+        js = JointState(name=list(topics.JOINT_NAMES))
         return imus[0], imus[1], js
 
     def _on_tick(self) -> None:
