@@ -2,10 +2,12 @@ rosbag2_bagfile_information:
   compression_format: ''
   compression_mode: ''
   custom_data:
-    seat_sim.simulate: '{"seat": {"C1": 3623.6, "C2": 145.96, "K1": 31401.0, "K2":
-      50000.0, "buffer_stiffness": 200000.0, "frame_mass": 17.41, "friction": "equivalent",
-      "gravity": 9.80665, "l1": 0.2, "l2": 0.2, "load_mass": 50.0, "mu": 0.1, "presliding_displacement":
-      0.0002, "slider_load_share": 0.5, "stroke": 0.05, "suspension_height": 0.215,
+    seat_sim.simulate: '{"seat": {"C1": 3598.0, "C2": 336.1, "K1": 21660.0, "K2":
+      56470.0, "air_spring": "levelled", "air_spring_area": 0.0064, "air_spring_area_gradient":
+      -0.016, "buffer_stiffness": 200000.0, "frame_mass": 27.0, "friction": "coulomb",
+      "gravity": 9.80665, "l1": 0.2, "l2": 0.2, "load_mass": 50.0, "mu": 0.1, "polytropic_index":
+      1.4, "presliding_displacement": 0.001, "reference_height": 0.215, "reference_load_mass":
+      50.0, "slider_load_share": 0.5, "stroke": 0.05, "suspension_height": 0.215,
       "theta": 1.75}, "settings": {"amplitude_mm": 5.0, "autostart": true, "cushion_frame_id":
       "cushion_imu_link", "em_class": "EM1", "excitation": "rms_sweep", "f_end": 20.0,
       "f_start": 0.5, "floor_frame_id": "floor_imu_link", "frequency": 2.0, "loop":
@@ -24,7 +26,7 @@ rosbag2_bagfile_information:
   message_count: 78000
   relative_file_paths:
   - rig_sweep.mcap
-  ros_distro: rosbags
+  ros_distro: jazzy
   starting_time:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
