@@ -213,7 +213,7 @@ def start_receiver(kind: str, *params: str) -> subprocess.Popen:
             "--ros-args",
             "-r",
             f"__ns:={NS}",
-            *sum((["-p", p] for p in params), []),
+            *(arg for p in params for arg in ("-p", p)),
         ]
     log = tempfile.TemporaryFile(mode="w+")
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=log, text=True)

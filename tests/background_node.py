@@ -1,5 +1,6 @@
 """A node spun in a background thread: the test probes, the record/play graph, the optimizer
-probe and the analyzer bench listener (bench/ imports it from here)."""
+probe and the analyzer bench listener (bench/ imports it from here).
+"""
 
 import threading
 
@@ -13,7 +14,8 @@ class BackgroundNode:
 
     spin_period_s: the executor's wait timeout (how soon a stop is noticed);
     threads: 1 = SingleThreadedExecutor, more = MultiThreadedExecutor (callbacks that wait on
-    service answers need one); daemon: the thread does not keep the interpreter alive."""
+    service answers need one); daemon: the thread does not keep the interpreter alive.
+    """
 
     def __init__(
         self, name: str, *, spin_period_s: float = 0.05, threads: int = 1, daemon: bool = False

@@ -29,7 +29,8 @@ TIERS = ("unit", "ros", "slow")
 def pytest_collection_modifyitems(config, items):
     """Exactly one tier per test: the closest tier marker (a test's own over its module's).
     A test without one fails the collection. The tier is then made the test's only tier
-    marker, so `-m unit` selects by tier (before pytest's own -m deselection)."""
+    marker, so `-m unit` selects by tier (before pytest's own -m deselection).
+    """
     tiers, bad = {}, []
     for item in items:
         levels = [

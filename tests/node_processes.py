@@ -59,7 +59,8 @@ def call_service(node, srv_type, name, request, timeout=30.0, resend_after=3.0):
 
 class GraphProbe(BackgroundNode):
     """A node of its own context, spun in a thread, for the node tests: subclasses add
-    subscriptions that record into `data` (under `lock`), then call `start()`."""
+    subscriptions that record into `data` (under `lock`), then call `start()`.
+    """
 
     def __init__(self, name: str, ns: str, data: dict):
         super().__init__(name)
@@ -86,7 +87,8 @@ class GraphProbe(BackgroundNode):
 
     def wait_until(self, predicate, timeout, what):
         """predicate(snapshot)'s first truthy value; AssertionError naming `what` if none
-        comes within `timeout` s."""
+        comes within `timeout` s.
+        """
         return wait_until(lambda: predicate(self.snapshot()), timeout, what)
 
     def call(self, srv_type, name, request, timeout=30.0):

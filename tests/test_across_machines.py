@@ -22,6 +22,7 @@ namespaces cannot be made. A dedicated ROS_DOMAIN_ID; conftest.py's LOCALHOST se
 replaced by SUBNET for the processes inside the namespaces only.
 """
 
+import contextlib
 import json
 import math
 import os
@@ -83,7 +84,8 @@ def ip(*args, check=True):
 
 def dds_env():
     """The environment of the nodes inside the namespaces: multicast discovery on the
-    subnet, this test's domain, UDP only (see the module docstring)."""
+    subnet, this test's domain, UDP only (see the module docstring).
+    """
     env = dict(os.environ)
     for key in (
         "ROS_STATIC_PEERS",
@@ -106,7 +108,8 @@ def dds_env():
 
 class Remote:
     """A process inside a namespace (`ip netns exec` execs it: same pid). With lines=True
-    its stdout lines "<name> <float>" are collected with their arrival time."""
+    its stdout lines "<name> <float>" are collected with their arrival time.
+    """
 
     def __init__(self, name, ns, argv, lines=False):
         self.name = name
@@ -245,10 +248,8 @@ def link():
         net.stop_all()
         for ns in made:  # anything still inside (started by this test only), then the ns
             for pid in ip("netns", "pids", ns, check=False).stdout.split():
-                try:
+                with contextlib.suppress(ProcessLookupError):
                     os.kill(int(pid), signal.SIGKILL)
-                except ProcessLookupError:
-                    pass
             ip("netns", "del", ns, check=False)  # removes the veth pair with it
 
 

@@ -42,7 +42,8 @@ def test_stiffness_is_the_polytropic_force_gradient(seat):
 
 def test_levelling_keeps_the_natural_frequency_nearly_constant(seat):
     """Pressure follows the load, so K1 rises with the occupant: light and heavy ISO 7096
-    occupants see nearly the same suspension frequency, unlike a constant K1."""
+    occupants see nearly the same suspension frequency, unlike a constant K1.
+    """
     light, heavy = seat.replace(load_mass=55.0), seat.replace(load_mass=98.0)
     pl, ph = air_spring.state(light), air_spring.state(heavy)
     assert ph.gauge_pressure_pa / pl.gauge_pressure_pa == pytest.approx(

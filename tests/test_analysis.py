@@ -43,7 +43,7 @@ def random_case(request):
 
 
 def test_random_input_with_noise_meets_accuracy(random_case):
-    params, fs, floor, seat, res = random_case
+    params, fs, floor, _seat, res = random_case
     assert res.method == "welch"
     assert spectrum_error(res, params) < 0.02
     f_r, peak = model.resonance(params)

@@ -1,6 +1,7 @@
 """The installed `analyze_bag` CLI: accuracy on simulated bags against the exact model, the
 INTERFACES.md JSON, PNG and CSV outputs, storage/topic/type variants, one code path with
-analysis.analyze_records, and bad input (one stderr line, exit 1, nothing written)."""
+analysis.analyze_records, and bad input (one stderr line, exit 1, nothing written).
+"""
 
 import csv
 import json
@@ -105,7 +106,8 @@ def png_size(path: Path) -> tuple[int, int]:
 @pytest.fixture(scope="module")
 def sweep(tmp_path_factory):
     """The rig protocol (constant r.m.s. 0.5-20 Hz sweep, 120 s at 500 Hz) analysed with
-    every output."""
+    every output.
+    """
     d = tmp_path_factory.mktemp("sweep")
     simulate(
         "--excitation",
@@ -187,7 +189,7 @@ def test_sweep_resonance_and_peak(sweep):
 
 def test_json_has_every_interfaces_key_with_types(sweep):
     doc = sweep["doc"]
-    assert TOP_KEYS <= doc.keys()
+    assert doc.keys() >= TOP_KEYS
     assert doc["floor_topic"] == FLOOR and doc["seat_topic"] == SEAT
     for k in NUMBER_KEYS:
         assert isinstance(doc[k], float) and math.isfinite(doc[k]), k

@@ -145,7 +145,8 @@ class Probe(GraphProbe):
 
     def wait_results_of(self, values, timeout=10.0):
         """The snapshot once the last peak, resonance and SEAT received are those of the
-        diagnostics `values` (same update; published before it, on other topics)."""
+        diagnostics `values` (same update; published before it, on other topics).
+        """
         keys = {
             "peak": "peak_transmissibility",
             "resonance": "resonance_frequency_hz",
@@ -235,7 +236,7 @@ def test_transmissibility_layout_and_resonance_match_the_model(rig):
 def test_diagnostics_carry_every_metric_and_report_ok(rig):
     probe, _, _ = rig
     level, message, values = probe.wait_diag(lambda lv, m, v: int(v["segments"]) >= 3)
-    assert METRIC_KEYS <= set(values), METRIC_KEYS - set(values)
+    assert set(values) >= METRIC_KEYS, METRIC_KEYS - set(values)
     assert level == DiagnosticStatus.OK, message
     assert message.startswith("TR ")
     assert values["method"] == "welch" and values["excitation"] == "random"
@@ -270,7 +271,7 @@ def test_peak_transmissibility_limit_gives_warn(rig):
     probe, _, _ = rig
     assert probe.set_double("peak_tr_limit", 1.2).successful
     try:
-        level, message, _ = probe.wait_diag(
+        _level, message, _ = probe.wait_diag(
             lambda lv, m, v: lv == DiagnosticStatus.WARN, timeout=15.0
         )
         assert "exceeds the limit 1.2" in message
@@ -310,7 +311,8 @@ def test_reset_service_clears_averages_and_counters(rig):
 
 def test_stale_when_the_simulator_stops(rig):
     """Stopping the simulator also stops its /clock: the analyzer's (simulated) time pauses,
-    nothing is STALE. Time moving on without input (this probe's /clock) gives STALE."""
+    nothing is STALE. Time moving on without input (this probe's /clock) gives STALE.
+    """
     probe, analyzer, _ = rig
     assert probe.trigger("simulator", "stop").success
     wait_quiet(lambda: len(probe.snapshot()["clock"]), 0.3, 10.0, "/clock to stop")
@@ -335,7 +337,7 @@ def test_stale_when_the_simulator_stops(rig):
     finally:
         probe.node.destroy_publisher(pub)
     assert stale is not None, probe.last_diag()
-    level, message, values = stale
+    _level, message, values = stale
     assert "/seat/floor/imu" in message and "/seat/cushion/imu" in message
     assert float(values["input_age_floor_s"]) >= 1.0
     assert analyzer.poll() is None
@@ -346,7 +348,8 @@ def _wait_for_subscribers(probe, pubs, analyzer, timeout=30.0):
     the analyzer's output). The publishers' side: their subscription counts. The analyzer's:
     a service round trip with a client created after the publishers; discovery announces
     a participant's endpoints in order, so the analyzer has matched the publishers (a best
-    effort reader drops samples of a writer it has not matched yet)."""
+    effort reader drops samples of a writer it has not matched yet).
+    """
     if not probe.wait_for(lambda d: all(p.get_subscription_count() for p in pubs), timeout):
         raise AssertionError(f"the analyzer did not subscribe: {stop_process(analyzer)}")
     request = GetParameters.Request(names=["axis"])
@@ -356,7 +359,8 @@ def _wait_for_subscribers(probe, pubs, analyzer, timeout=30.0):
 def test_accel_stamped_on_custom_topics_x_axis():
     """A second analyzer in /rig, in real time, fed by a publisher in this process: the seat
     topic remapped at launch; message type, axis and floor topic changed at run time
-    (re-subscription)."""
+    (re-subscription).
+    """
     fs, seconds = 200.0, 5.0
     analyzer = start(
         ANALYZER,
@@ -418,7 +422,7 @@ def test_accel_stamped_on_custom_topics_x_axis():
         np.testing.assert_allclose(phase[band], 0.0, atol=1e-6)
         assert np.all(coh[band] > 0.999)
         # input stops: STALE within the timeout (real time)
-        level, message, _ = probe.wait_diag(
+        _level, message, _ = probe.wait_diag(
             lambda lv, m, v: lv == DiagnosticStatus.STALE, timeout=12.0
         )
         assert "/rig/platform/accel" in message
@@ -433,7 +437,8 @@ def test_accel_stamped_on_custom_topics_x_axis():
 
 def _publish_in_real_time(pubs, msgs, floor, seat, first, stamp0_ns, fs, clock_pub=None):
     """Samples first.. of both streams as sensor_msgs/Imu z, stamped stamp0 + i / fs, at fs;
-    with clock_pub, /clock follows the stamps (and stops with them)."""
+    with clock_pub, /clock follows the stamps (and stops with them).
+    """
     n = len(floor)
     start_wall = time.monotonic()
     k = first
@@ -460,7 +465,8 @@ def test_idle_input_publishes_the_offline_result_and_resumed_input_continues(sim
     equal to the offline pipeline's (analysis.analyze_records, what analyze_bag runs); input
     that resumes continues the same aligned segment, and the next idle result again equals
     the offline result of everything. With use_sim_time the /clock stops with the input
-    (play_bag --clock at the end of a bag), and the idle result still comes (steady time)."""
+    (play_bag --clock at the end of a bag), and the idle result still comes (steady time).
+    """
     from scipy import signal
 
     from seat_analysis.analysis import analyze_records

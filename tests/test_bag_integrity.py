@@ -144,7 +144,8 @@ def write_mcap(
     path: Path, messages, *, index=IndexType.ALL, chunking=True, chunk=4096, topics=None
 ):
     """A bare MCAP (ros2 profile) from (topic, log_time, data) records with mcap's Writer;
-    ``topics``: topic -> msgtype (one channel each; '/two' gets two channels)."""
+    ``topics``: topic -> msgtype (one channel each; '/two' gets two channels).
+    """
     from seat_common.bag.records import message_definition
 
     topics = topics or {"/imu": IMU}
@@ -238,14 +239,14 @@ def test_a_patched_value_is_an_error_naming_the_file_and_reindex(tmp_path):
 
 def test_a_flipped_byte_in_a_zstd_chunk_is_an_error(tmp_path):
     f = mcap_file(imu_bag(tmp_path / "b", compression="zstd"))
-    chunk_at = [c for c in chunks(f)][1]
+    chunk_at = list(chunks(f))[1]
     data = bytearray(f.read_bytes())
     at = data.find(chunk_at.data[100:140])
     data[at + 3] ^= 0x40
     f.write_bytes(bytes(data))
     with pytest.raises(BagError, match=f"{f.name}.*record_bag --reindex"):
         bag_io.read_acceleration(tmp_path / "b", "/imu")
-    with pytest.raises(BagError, match="corrupt chunk|fails its CRC"):
+    with pytest.raises(BagError, match=r"corrupt chunk|fails its CRC"):
         bag_io.open_bag(tmp_path / "b").verify()
 
 
@@ -273,7 +274,8 @@ def test_crc_zero_bags_of_other_writers_still_read(tmp_path):
 # ---------------------------------------------------------------------------------------------
 def odd_messages():
     """Frame ids of every length (and non-ASCII), big-endian messages, NaN/-0.0/inf values,
-    duplicate and backward record times, backward header stamps."""
+    duplicate and backward record times, backward header stamps.
+    """
     out = []
     for i in range(600):
         ts = int(STAMPS[i])
@@ -309,7 +311,7 @@ def test_bulk_decoder_is_bit_identical_to_full_deserialisation(variant, tmp_path
     if variant == "patched_index":  # the index (no CRC) lies: the chunk (CRC) decides
         data = bytearray(f.read_bytes())
         with open(f, "rb") as fh:
-            index = [r for r in StreamReader(fh, emit_chunks=True).records if type(r).__name__ == "MessageIndex"][0]  # fmt: skip
+            index = next(r for r in StreamReader(fh, emit_chunks=True).records if type(r).__name__ == "MessageIndex")  # fmt: skip
         entry = struct.pack("<QQ", *index.records[3])
         at = data.find(entry)
         data[at + 8 : at + 16] = struct.pack("<Q", index.records[3][1] + 1)

@@ -631,7 +631,7 @@ def test_read_series_in_one_pass_equals_one_topic_at_a_time():
             assert np.array_equal(many[topic].stamp_ns, one.stamp_ns)
             assert np.array_equal(many[topic].value, one.value)
             assert many[topic].frame_id == one.frame_id and len(one) > 1000
-        t, f = reader.read_float64("/seat/excitation/frequency")
+        _t, f = reader.read_float64("/seat/excitation/frequency")
         assert np.array_equal(many["/seat/excitation/frequency"][1], f) and f.size > 100
         with pytest.raises(BagError, match="not in bag"):
             reader.read_series(accel_topics=("/seat/floor/imu", "/nope"))

@@ -143,7 +143,8 @@ def read_anyreader(path: Path, imu_topics) -> tuple[dict, dict]:
 
 def check_bag(path: Path) -> dict[str, int]:
     """Read a bag with the independent reader of its storage and with AnyReader; assert
-    metadata v9 consistency, decoded Imu with increasing stamps and equal counts."""
+    metadata v9 consistency, decoded Imu with increasing stamps and equal counts.
+    """
     path = Path(path)
     info = load_metadata(path)
     assert info["version"] == 9
@@ -433,7 +434,8 @@ KILL_VARIANTS = {
 def test_reindex_after_sigkill_recovers_up_to_the_last_flush(tmp_path):
     """Writers killed with SIGKILL mid-run (one process per variant, in parallel): reindex
     recovers every message written before the last flush (the fake clock flushes every 250
-    loop iterations, 2.1 messages each) and nothing else."""
+    loop iterations, 2.1 messages each) and nothing else.
+    """
     stop = 6001  # mid-way in the third file of the split variant
     procs = {}
     for name, kw in KILL_VARIANTS.items():

@@ -48,8 +48,11 @@ def test_default_seat_reproduces_table1_and_friction_none_fits_worse(table1):
     )
     assert mean_none > 2 * mean and worst_none > 2 * worst
     # the cushion is foam at its damping ratio, K1 and C1 inside Eq. 16's ranges
-    assert seat.C2 == pytest.approx(
-        2 * calibration.FOAM_DAMPING_RATIO * np.sqrt(seat.K2 * seat.load_mass), rel=1e-3
+    assert (
+        pytest.approx(
+            2 * calibration.FOAM_DAMPING_RATIO * np.sqrt(seat.K2 * seat.load_mass), rel=1e-3
+        )
+        == seat.C2
     )
     assert 20e3 <= seat.K1 <= 90e3 and 1e3 <= seat.C1 <= 15e3
 
@@ -57,7 +60,8 @@ def test_default_seat_reproduces_table1_and_friction_none_fits_worse(table1):
 def test_paper_friction_effect_at_2_to_4_hz():
     """Table 1 'with' minus 'without friction' is +0.08 / +0.20 / +0.13: the default seat
     against the same seat with friction none raises TR at 2-4 Hz, most at 3-4 Hz by about
-    the paper's amounts (docs/calibration.md discusses 2 Hz)."""
+    the paper's amounts (docs/calibration.md discusses 2 Hz).
+    """
     seat = SeatParams()
     f = np.array([2.0, 3.0, 4.0])
     with_friction = rig.sine_dwell_transmissibility(seat, f, 0.005)
@@ -70,7 +74,8 @@ def test_paper_friction_effect_at_2_to_4_hz():
 @pytest.mark.slow
 def test_calibrate_cli_defaults_regenerate_the_default_seat(tmp_path):
     """`calibrate paper_table1.csv --json R.json` is the command that made the default seat;
-    it reports in-sample and leave-one-out errors inside issue 9's targets."""
+    it reports in-sample and leave-one-out errors inside issue 9's targets.
+    """
     out, js = tmp_path / "seat.yaml", tmp_path / "R.json"
     cmd = [
         sys.executable,
@@ -151,7 +156,8 @@ def test_fit_recovers_a_known_seat_from_its_table():
 
 def test_fit_recovers_a_friction_seat_from_simulated_dwells():
     """A friction seat's Table-1-style table from time-domain dwells: the fit (harmonic
-    balance) recovers K1, C1 and mu, and leave-one-out predicts every point."""
+    balance) recovers K1, C1 and mu, and leave-one-out predicts every point.
+    """
     truth = SeatParams(K1=40e3, C1=3e3, mu=0.15)
     f = np.arange(1.0, 11.0)
     table = calibration.MeasuredTable(f, rig.sine_dwell_transmissibility(truth, f, 0.005))
@@ -171,7 +177,7 @@ def test_fit_from_records_recovers_stiffness():
     seat = model.simulate(truth, floor, fs).cushion_acceleration
     table = calibration.table_from_records(floor, seat, fs)
     res = calibration.fit_table(table, truth.replace(K1=25e3), ["K1"], starts=4)
-    assert res.params.K1 == pytest.approx(50e3, rel=0.03)
+    assert pytest.approx(50e3, rel=0.03) == res.params.K1
 
 
 def test_coulomb_table_uses_simulated_dwells(table1):
@@ -206,7 +212,8 @@ def test_table1_numbers_in_the_docs_are_recomputed(table1):
 @pytest.mark.slow  # three simulated rig sweeps
 def test_table2_numbers_in_the_docs_are_recomputed():
     """config/table2_conditions.yaml on the default seat gives the documented fit and rig
-    values; one seat: C1 and heights ordered, cushion shared by all nine."""
+    values; one seat: C1 and heights ordered, cushion shared by all nine.
+    """
     conditions = yaml.safe_load((CONFIG / "table2_conditions.yaml").read_text())
     rows = doc_rows("| damping | height |")
     assert len(rows) == 9 and len(conditions) == 9
@@ -245,7 +252,8 @@ def test_table2_fit_is_one_seat_and_refuses_nothing_silently():
 
 def test_damping_valley_in_peak_transmissibility():
     """Section 4.1: past an optimum, more damper raises the peak TR (rig sweep, Table 2's
-    seat-test cushion)."""
+    seat-test cushion).
+    """
     conditions = yaml.safe_load((CONFIG / "table2_conditions.yaml").read_text())
     cond = dict(conditions["min_damping_intermediate_height"])
     cond.pop("C1")

@@ -58,7 +58,7 @@ def run_server(server):
 
 def test_a_retryable_call_asks_again_and_takes_the_first_answer(ros, tmp_path):
     server = SlowFirstAnswer(delay_s=12.0)
-    executor, thread = run_server(server)
+    executor, _thread = run_server(server)
     monitor = demo.Monitor()
     try:
         t0 = time.monotonic()
@@ -75,7 +75,7 @@ def test_a_retryable_call_asks_again_and_takes_the_first_answer(ros, tmp_path):
 def test_a_call_without_answer_fails_with_one_line_naming_the_service(ros, tmp_path):
     (tmp_path / "simulator.log").write_text("[INFO] started\n[ERROR] something went wrong\n")
     server = SlowFirstAnswer(delay_s=4.0)
-    executor, thread = run_server(server)
+    executor, _thread = run_server(server)
     monitor = demo.Monitor()
     try:
         with pytest.raises(demo.DemoError) as err:

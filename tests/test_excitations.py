@@ -145,7 +145,7 @@ def test_step5_values():
     )
     # shifted and scaled: x0 = 2, x1 = 6, h0 = 2, h1 = -1 at L = 0.25 -> 2 - 3 * 0.103515625
     assert step5(3.0, 2.0, 2.0, 6.0, -1.0) == pytest.approx(2.0 - 3.0 * 0.103515625, abs=1e-15)
-    h, d1, d2 = step5_derivatives(np.array([0.5, 0.25, 0.0, 2.5]), 0.0, 0.0, 2.0, 1.0)
+    _h, d1, d2 = step5_derivatives(np.array([0.5, 0.25, 0.0, 2.5]), 0.0, 0.0, 2.0, 1.0)
     # L = 0.25: dh/dx = 30 L^2 (1-L)^2 / 2 = 0.52734375; L = 0.125: 60 L (1-L)(1-2L) / 4
     assert d1[0] == pytest.approx(30 * 0.25**2 * 0.75**2 / 2.0)
     assert d2[1] == pytest.approx(60 * 0.125 * 0.875 * 0.75 / 4.0)
@@ -306,7 +306,8 @@ def test_iso7096_plain_bilinear_warping_is_visible():
 def _generator_psd(exc, f):
     """Exact one-sided PSD of an Iso7096Em stream from its own noise level and filters: white
     noise of variance sigma^2 at fs_i has the one-sided PSD 2 sigma^2 / fs_i; keeping every
-    m-th sample folds the images f + k fs (k < m) of the shaped PSD onto 0..fs/2."""
+    m-th sample folds the images f + k fs (k < m) of the shaped PSD onto 0..fs/2.
+    """
     f = np.asarray(f, dtype=float)
     total = np.zeros(f.shape)
     for k in range(exc.oversample):
@@ -348,7 +349,8 @@ def test_iso7096_generated_psd_and_band_rms():
     1), independent of the others for a record much longer than the correlation time, so a
     sum over bins k has the relative standard deviation eps = sqrt(sum G_k^2) / sum G_k
     (1 / sqrt(n) for n bins of equal G: n averages); the checks allow 4 eps. By Parseval
-    the mean square is the sum over every bin."""
+    the mean square is the sum over every bin.
+    """
     fs, settle_s, seconds = 200.0, 2.0, 60.0
     exc = Iso7096Em(fs, "EM6", seed=106)
     n0, n = round(settle_s * fs), round(seconds * fs)

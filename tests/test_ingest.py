@@ -44,7 +44,8 @@ def collect(blocks):
 def feed_in_time_order(al, ft, fv, st, sv, chunk_s=0.05, seat_delay_s=0.0, per_sample=False):
     """Live-like feeding: every chunk_s of 'wall time' push what has 'arrived', then pull.
 
-    A seat sample stamped t arrives at t + seat_delay_s (floor samples at their stamp)."""
+    A seat sample stamped t arrives at t + seat_delay_s (floor samples at their stamp).
+    """
     blocks = []
     t_start = min(ft[0], st[0])
     t_end = max(ft[-1], st[-1] + seat_delay_s)
@@ -262,7 +263,7 @@ def test_different_rates_aligned_with_amplitude_ratio(rate_f, rate_s, configured
     al = StreamAligner(rate_hz=configured, dc_removal="none")
     al.push("floor", tf, x)
     al.push("seat", ts, y)
-    tt, f2, s2, _ = collect(al.flush())
+    tt, f2, _s2, _ = collect(al.flush())
     np.testing.assert_array_equal(f2, f)
     np.testing.assert_allclose(np.diff(tt), 1.0 / fs, atol=1e-6)
     assert tt[0] >= max(tf[0], ts[0]) - 1e-6 and tt[0] < max(tf[0], ts[0]) + 0.1
@@ -298,7 +299,7 @@ def test_short_gap_is_interpolated_and_counted():
     drop = [5000, 5001, 5002]
     keep = np.ones(t.size, bool)
     keep[drop] = False
-    fs, f, s, c, starts = align_records(t[keep], x[keep], t, y, dc_removal="none")
+    _fs, f, s, c, starts = align_records(t[keep], x[keep], t, y, dc_removal="none")
     assert c["interpolated_samples"] == 3
     assert c["gaps"] == 0 and list(starts) == [0] and c["stream_gaps"]["floor"] == 0
     assert f.size == t.size
@@ -385,7 +386,7 @@ def test_bad_samples_rejected_and_counted_exactly(per_sample):
     t = uniform_stamps(1000.0, 4.0)
     x, y = sine(t, 5.0), sine(t, 5.0, 0.5)
     dt, dx, exp = _dirty_floor(t, x)
-    clean_fs, clean_f, clean_s, _, _ = align_records(t, x, t, y)
+    _clean_fs, clean_f, clean_s, _, _ = align_records(t, x, t, y)
     al = StreamAligner()
     if per_sample:
         for a, b in zip(dt, dx):
@@ -573,7 +574,7 @@ def test_batch_sizes_and_interleaving_do_not_change_the_output(kw, rates):
 
 def test_reset_forgets_everything():
     tf, x, ts, y = _messy_record(1000.0, 1000.0, seed=2)
-    fs, f_ref, _, c_ref, _ = align_records(tf, x, ts, y)
+    _fs, f_ref, _, c_ref, _ = align_records(tf, x, ts, y)
     al = StreamAligner()
     al.push("floor", tf[:3000], x[:3000])
     al.push("seat", ts[:100] + 1000.0, y[:100])
@@ -648,7 +649,7 @@ def test_flush_ends_a_record_and_the_next_one_starts_a_new_segment():
     al.push("floor", t[3000:], x[3000:])
     al.push("seat", t[3000:], y[3000:])
     second = al.flush()
-    tt, f, s, starts = collect(first + second)
+    _tt, f, s, starts = collect(first + second)
     assert starts == [0, 3000] and al.counters["gaps"] == 1
     np.testing.assert_array_equal(f, x)  # nothing lost at the seam
     np.testing.assert_array_equal(s, y)

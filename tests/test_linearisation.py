@@ -58,7 +58,8 @@ def test_sine_response_matches_time_domain_dwells(seat, amplitude_mm):
 
 def test_sweep_matches_the_time_domain_rig_sweep(seat):
     """The Table 2 protocol: harmonic balance at the sweep's amplitude a_peak / omega^2 vs
-    the simulated rig sweep read as a rig reads it (the peak is flat: compare the curve)."""
+    the simulated rig sweep read as a rig reads it (the peak is flat: compare the curve).
+    """
     f_fast, tr_fast = linearisation.sine_peak(seat, rms_mps2=2.0, f_low=0.5, f_high=20.0)
     curve, f_rig, tr_rig = rig.sweep_transmissibility(seat, fs=200.0, duration_s=120.0)
     f = np.geomspace(0.8, 12.0, 40)
@@ -105,7 +106,8 @@ def test_random_response_matches_time_domain_seat_value(seat, em_class, tol):
 
 def test_a_recorded_floor_gives_the_same_answer_as_its_spectrum(seat):
     """'Tune the seat to this vehicle': the PSD of a recorded floor drives the same
-    linearisation as the class's target spectrum."""
+    linearisation as the class's target spectrum.
+    """
     fs = 200.0
     u, _ = excitations.Iso7096Em(fs, "EM3", seed=2).generate(int(600 * fs))
     f = np.geomspace(0.3, 60.0, 400)

@@ -95,7 +95,8 @@ def test_static_limits_of_frequency_response(seat):
 
 def test_slider_friction_follows_the_normal_force_with_gravity_and_dynamic_load(seat):
     """F_f at the seat top never exceeds phi share |W - k_s z1 - c_d z1'| and reaches it
-    while the slider slides (Eq. M10); with no gravity there is no friction to speak of."""
+    while the slider slides (Eq. M10); with no gravity there is no friction to speak of.
+    """
     fs, f = 1000.0, 2.0
     t = np.arange(int(6 * fs)) / fs
     u = -((2 * np.pi * f) ** 2) * 0.02 * np.sin(2 * np.pi * f * t)

@@ -1,7 +1,8 @@
 """The `optimize` CLI: small configs, outputs, determinism, one-line errors, nothing partial.
 
 The installed executable runs as a subprocess where its real behaviour matters (exit codes,
-stdout/stderr, files); the quick error cases call main() in-process."""
+stdout/stderr, files); the quick error cases call main() in-process.
+"""
 
 import copy
 import json
@@ -95,7 +96,7 @@ def test_cli_writes_json_and_plot(cli_run):
     assert proc.stderr == ""  # not a terminal: no progress bar
     assert proc.stdout.startswith("optimize: selected K1=")
     result = json.loads((out / "res" / "opt.json").read_text())
-    assert SCHEMA_KEYS <= set(result)
+    assert set(result) >= SCHEMA_KEYS
     assert result["config"]["samples"] == 12 and result["samples"] == 12
     assert {"r2", "mae", "rmse"} <= set(result["surrogate"]["tr"])
     assert set(DESIGN_KEYS) <= set(result["selected"]["params"])

@@ -1,10 +1,12 @@
 """seat_optimizer core (no ROS): design space, true-model objectives, GA-BP, GP, metrics,
 NSGA-II, decision rules, the settings table, the pipeline's determinism, cancellation and
-refusals. The stages one by one: test_optimizer_stages.py."""
+refusals. The stages one by one: test_optimizer_stages.py.
+"""
 
 from __future__ import annotations
 
 import copy
+import itertools
 import json
 import math
 from pathlib import Path
@@ -52,7 +54,8 @@ SMALL = {
 @pytest.fixture(autouse=True, scope="module")
 def _torch_threads_as_the_pipeline():
     """The surrogate called directly runs with the pipeline's torch_threads (default 1), not
-    torch's default of one thread per core (which a loaded machine makes 1.5x slower)."""
+    torch's default of one thread per core (which a loaded machine makes 1.5x slower).
+    """
     before = torch.get_num_threads()
     torch.set_num_threads(pl.OptimizerConfig().torch_threads)
     yield
@@ -89,7 +92,7 @@ def test_lhs_sampling_in_bounds_and_stratified():
 def test_units_round_trip_and_seat():
     x = np.array([45.74, 4.83, 36.73, 1.16])
     p = space_.seat_with(SeatParams(), x)
-    assert (p.K1, p.C1, p.K2, p.C2) == pytest.approx((45740.0, 4830.0, 36730.0, 1160.0))
+    assert pytest.approx((45740.0, 4830.0, 36730.0, 1160.0)) == (p.K1, p.C1, p.K2, p.C2)
     np.testing.assert_allclose(space_.design_of(p), x)
     assert space_.design_dict(x)["C1_Ns_per_mm"] == 4.83
 
@@ -302,7 +305,7 @@ def test_nsga2_front_is_non_dominated():
     )
     assert len(F) >= 10 and np.all(space.contains(X))
     for i in range(len(F)):
-        dominated = np.all(F <= F[i], axis=1) & np.any(F < F[i], axis=1)
+        dominated = np.all(F[i] >= F, axis=1) & np.any(F[i] > F, axis=1)
         assert not dominated.any()
     np.testing.assert_allclose(F, Quadratic().predict(X))
 
@@ -329,7 +332,7 @@ def test_hypervolume_of_a_known_front():
 
 
 def test_absurd_configs_are_refused_with_a_reason():
-    with pytest.raises(ValueError, match="ga_population.*maximum"):
+    with pytest.raises(ValueError, match=r"ga_population.*maximum"):
         pl.OptimizerConfig(ga_population=10**7)
     with pytest.raises(ValueError, match="nsga_population"):
         pl.OptimizerConfig.from_mapping({"nsga_population": 10**7})
@@ -426,7 +429,7 @@ def test_progress_reports_every_stage_monotonically():
     seen = []
     pl.run_optimization(cfg, progress=lambda st, g, f: seen.append((st, g, f)))
     fracs = [f for _, _, f in seen]
-    assert all(b >= a - 1e-12 for a, b in zip(fracs, fracs[1:]))
+    assert all(b >= a - 1e-12 for a, b in itertools.pairwise(fracs))
     assert seen[-1] == ("done", 0, 1.0)
     assert {st for st, _, _ in seen} >= {
         "sampling",

@@ -304,9 +304,9 @@ def test_absurd_sizes_are_refused_with_a_reason(graph):
 
 
 def test_optimize_answers_with_the_result_json(graph, first_result):
-    probe, _ = graph
+    _probe, _ = graph
     result, seconds = first_result
-    assert SCHEMA_KEYS <= set(result)
+    assert set(result) >= SCHEMA_KEYS
     assert result["samples"] == 12 and result["config"]["samples"] == 12
     for obj in ("tr", "f_hz"):
         assert {"r2", "mae", "rmse"} <= set(result["surrogate"][obj])
@@ -346,7 +346,7 @@ def test_diagnostics_report_the_last_result(graph, first_result):
     probe, _ = graph
     assert probe.wait_for(lambda: any("last result" in m for _, m, _ in probe.diagnostics), 5)
     with probe.lock:
-        level, message, values = [d for d in probe.diagnostics if "last result" in d[1]][-1]
+        _level, _message, values = [d for d in probe.diagnostics if "last result" in d[1]][-1]
     assert values["state"] == "idle" and int(values["runs_completed"]) >= 1
     assert float(values["selected_tr"]) == pytest.approx(
         first_result[0]["selected"]["simulated"]["tr"], rel=1e-5
@@ -400,7 +400,8 @@ def test_apply_reports_an_unavailable_simulator(graph, first_result):
 
 def test_apply_reports_the_targets_refusals(graph, first_result):
     """A node without K1..C2 (the optimizer itself, whose parameter service runs in another
-    callback group than apply: no deadlock) refuses them: apply fails with its reasons."""
+    callback group than apply: no deadlock) refuses them: apply fails with its reasons.
+    """
     probe, _ = graph
     node = f"{NS}/optimizer"
     assert all(r.successful for r in probe.set_parameters(node, {"simulator_node": "optimizer"}))

@@ -1,5 +1,6 @@
 """Extension points of the optimizer: a third surrogate and a second (constrained) problem,
-each defined and registered here, join the settings table and run through the pipeline."""
+each defined and registered here, join the settings table and run through the pipeline.
+"""
 
 from __future__ import annotations
 
@@ -34,7 +35,8 @@ SMALL = {
 
 class QuadraticSurrogate(Surrogate):
     """A full quadratic polynomial per output on designs scaled to [0, 1]^d, fitted by
-    ridge-regularised least squares."""
+    ridge-regularised least squares.
+    """
 
     name = "quadratic"
     summary = "ridge least-squares quadratic polynomial"

@@ -1,5 +1,6 @@
 """The optimizer's stages one by one (sample, assess, infill, search, verify, decide,
-hypervolume, report) on small real runs of the paper problem, and the executors."""
+hypervolume, report) on small real runs of the paper problem, and the executors.
+"""
 
 from __future__ import annotations
 
@@ -169,7 +170,7 @@ def test_dedupe_drops_designs_already_simulated():
 
 def test_verify_simulates_a_spread_of_the_front_and_joins_the_pool():
     ctx = make_ctx(**GP_INFILL)
-    s, a, g, p, v = run_stages(ctx)
+    _s, _a, g, p, v = run_stages(ctx)
     n_prev = len(g.pool)
     assert v.n_prev == n_prev and len(v.X) == n_prev + ctx.counts["verification"]
     assert ctx.counts["verification"] == min(8, len(p.X))
@@ -252,7 +253,7 @@ def test_hypervolume_against_the_reference_front():
     ctx = make_ctx(
         **GP_INFILL, reference_front=True, reference_population=40, reference_generations=40
     )
-    s, a, g, p, v = run_stages(ctx)
+    s, _a, g, _p, v = run_stages(ctx)
     hv = st.hypervolume_report(ctx, s, g, v, st.decide(ctx, s, v))
     assert hv["reference_points"] > 1 and hv["reference_evaluations"] == 1600
     assert hv["ratio"] == pytest.approx(hv["verified"] / hv["reference"])
@@ -327,7 +328,8 @@ def test_any_executor_gives_the_same_result():
 
 class _TaskFuture:
     """A future with only done/result/cancel (as a Dask Future has), not a
-    concurrent.futures.Future."""
+    concurrent.futures.Future.
+    """
 
     def __init__(self, inner):
         self._inner = inner
@@ -410,8 +412,10 @@ def test_cancel_stops_a_pool_and_drops_what_has_not_started():
         return [x[0]]
 
     X = np.arange(40.0)[:, None]
-    with concurrent.futures.ThreadPoolExecutor(2) as pool:
-        with pytest.raises(OptimizationCancelled) as err:
-            evaluate_designs(pool, slow, X, np.empty((40, 1)), cancel=lambda: len(started) >= 4)
+    with (
+        concurrent.futures.ThreadPoolExecutor(2) as pool,
+        pytest.raises(OptimizationCancelled) as err,
+    ):
+        evaluate_designs(pool, slow, X, np.empty((40, 1)), cancel=lambda: len(started) >= 4)
     assert 2 <= err.value.generation < 40
     assert len(started) < 10  # the queued designs were cancelled, not run

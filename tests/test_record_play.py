@@ -203,7 +203,8 @@ def small_bag(
     path: Path, *, n=200, rate=100.0, storage="mcap", stamp_offset_ns=0, latched=True
 ) -> Path:
     """Imu at `rate` (header stamp = record time - stamp_offset), a Float64 every 10th sample,
-    one transient-local String a third into the bag."""
+    one transient-local String a third into the bag.
+    """
     stamps = 5 * NS + np.round(np.arange(n) * NS / rate).astype(np.int64)
     ts = typestore()
     with bag_io.BagWriter(path, storage=storage) as bag:
@@ -317,7 +318,8 @@ def test_cli_errors_are_one_line(tmp_path):
 class Graph(BackgroundNode):
     """A node in this process (own context) spinning in a thread. Its spin period is only
     how soon close() is noticed: rclpy wakes the executor for a new entity and takes every
-    ready message without waiting."""
+    ready message without waiting.
+    """
 
     def __init__(self, name: str = "record_play_probe"):
         super().__init__(name)
@@ -336,7 +338,8 @@ class Graph(BackgroundNode):
 
     def collect_received(self, msg_type, topic, qos) -> list:
         """Like collect, with the DDS reception time (MessageInfo received_timestamp, system
-        clock ns) instead of the callback time: executor backlog does not count."""
+        clock ns) instead of the callback time: executor backlog does not count.
+        """
         got: list = []
 
         def cb(msg, info):
@@ -352,7 +355,8 @@ class Graph(BackgroundNode):
 class Ticker(threading.Thread):
     """Publishes fn(i) on a publisher at hz until stopped; keeps the publish times. Behind
     schedule (a stalled process) it does not catch up in a burst, which could overflow a
-    subscriber's queue: the rate never exceeds hz."""
+    subscriber's queue: the rate never exceeds hz.
+    """
 
     def __init__(self, publisher, make, hz: float):
         super().__init__(daemon=True)
@@ -469,7 +473,8 @@ def summary_counts(out: str) -> tuple[int, int]:
 def flushed_count(bag: Path, topic: str) -> int:
     """Messages on `topic` that a running recorder has already flushed to its bag's first
     file (what a kill -9 would leave): the committed sqlite3 rows, or the complete MCAP
-    records read with the mcap library."""
+    records read with the mcap library.
+    """
     db, mcap_file = bag / f"{bag.name}_0.db3", bag / f"{bag.name}_0.mcap"
     if db.exists():
         query = (
@@ -505,7 +510,8 @@ def seq_values(path: Path, topic: str) -> list[int]:
 def test_record_sigint_keeps_every_received_message(graph, procs, tmp_path):
     """Reliable Int64 at 1 kHz, best-effort Imu, a transient-local String latched before the
     recorder starts, a topic that appears while it runs and a best-effort publisher joining a
-    reliable one (the recorder re-subscribes best effort); Ctrl-C while publishing."""
+    reliable one (the recorder re-subscribes best effort); Ctrl-C while publishing.
+    """
     node = graph.node
     mixed_rel = node.create_publisher(Int64, "/rec/mixed", RELIABLE)
     latched = node.create_publisher(String, "/rec/latched", LATCHED)
@@ -603,7 +609,8 @@ def test_resubscription_records_what_the_old_subscription_received(graph, tmp_pa
     best effort, and what the old subscription had received but not yet taken is recorded
     (it used to be dropped with the subscription). Deterministic: the recorder node runs
     here without spinning, so all 900 messages are received (acknowledged) and untaken when
-    its scan re-subscribes."""
+    its scan re-subscribes.
+    """
     import rclpy
     from rclpy.node import Node
 
@@ -771,7 +778,8 @@ def test_sigkill_then_reindex(graph, procs, tmp_path):
 
 def test_full_disk_and_overwrite(graph, procs, tmp_path):
     """A file-size limit (EFBIG, what a full disk looks like to the recorder): one line, exit
-    1, the part written reindexable. --overwrite replaces an old bag."""
+    1, the part written reindexable. --overwrite replaces an old bag.
+    """
     node = graph.node
     imu_pub = node.create_publisher(Imu, "/full/imu", qos_profile_sensor_data)
     imu = Ticker(imu_pub, lambda i: imu_at(i, 1000.0), 1000.0)
@@ -799,7 +807,7 @@ def test_full_disk_and_overwrite(graph, procs, tmp_path):
         )
         rc, out, err = procs.finish(full, None, timeout=30)
         imu.wait_published(500, "Imu messages after the full recorder failed")
-        rc2, out2, err2 = procs.finish(over, signal.SIGINT, timeout=30)
+        rc2, _out2, err2 = procs.finish(over, signal.SIGINT, timeout=30)
     finally:
         imu.stop()
     assert rc == 1, (out, err)
@@ -821,7 +829,8 @@ def test_full_disk_and_overwrite(graph, procs, tmp_path):
 def test_play_1khz_timing(graph, procs, tmp_path):
     """A 1 kHz Imu bag played while a subscriber here timestamps the arrivals (DDS reception
     time): the median |arrival - recorded| (constant latency removed) and the player's own
-    median |publish - due| are both within 2 ms."""
+    median |publish - due| are both within 2 ms.
+    """
     n = 3000
     stamps = 2000 * NS + np.arange(n, dtype=np.int64) * 1_000_000
     path = tmp_path / "khz"
@@ -850,7 +859,8 @@ def test_play_1khz_timing(graph, procs, tmp_path):
 
 def test_play_remap_topics_offset_rate_clock_restamp_latched(graph, procs, tmp_path):
     """--topics, --remap, --start-offset, --rate, --clock, --restamp, QoS as recorded (a
-    transient-local topic reaches a subscriber that joins after it was published)."""
+    transient-local topic reaches a subscriber that joins after it was published).
+    """
     offset = 3 * NS  # header stamps 3 s before the record times
     bag = small_bag(tmp_path / "opts", n=300, rate=100.0, stamp_offset_ns=offset)
     imu = graph.collect_received(Imu, "/o/imu", SENSOR)  # DDS arrival: no executor backlog
@@ -881,7 +891,7 @@ def test_play_remap_topics_offset_rate_clock_restamp_latched(graph, procs, tmp_p
     )
     wait_for(lambda: len(early) == 1, what="the latched message")  # published at 1 s = the
     late = graph.collect(String, "/t/latched", LATCHED)  # start offset; this one joins later
-    rc, out, err = procs.finish(proc, None, timeout=30)
+    rc, _out, err = procs.finish(proc, None, timeout=30)
     assert rc == 0, err
     assert not orig and len(imu) == 200  # 300 at 100 Hz minus the first second
     assert [m.data for _, m in early] == ["hello"]
@@ -906,7 +916,8 @@ def test_play_remap_topics_offset_rate_clock_restamp_latched(graph, procs, tmp_p
 def test_play_clock_drives_a_use_sim_time_recorder(graph, procs, tmp_path):
     """A recorder with --use-sim-time takes its record times from play_bag's /clock. The
     recorder is the played topic's only subscriber, so --wait-for-subscribers waits for it
-    (it subscribes once it sees the player's publisher)."""
+    (it subscribes once it sees the player's publisher).
+    """
     bag = small_bag(tmp_path / "opts", n=300, rate=100.0, latched=False)
     simrec = procs.start(
         RECORD_BAG,
@@ -931,10 +942,10 @@ def test_play_clock_drives_a_use_sim_time_recorder(graph, procs, tmp_path):
         "--wait-for-subscribers",
         "60",
     )
-    rc, out, err = procs.finish(proc, None, timeout=90)
+    rc, _out, err = procs.finish(proc, None, timeout=90)
     assert rc == 0, err
     assert "no subscriber" not in err
-    rc, out, err = procs.finish(simrec, signal.SIGINT)
+    rc, _out, err = procs.finish(simrec, signal.SIGINT)
     assert rc == 0, err
     # of the 200 played, those sent before the recorder's side of discovery had settled
     # (play_bag allows 0.2 s for it) are missing: a loaded machine takes longer
@@ -948,7 +959,8 @@ def test_play_clock_drives_a_use_sim_time_recorder(graph, procs, tmp_path):
 
 def plain_rosbags_bag(path: Path, n: int = 200) -> Path:
     """A bag written with rosbags' own Writer: metadata version 8, no offered QoS stored,
-    rosbags' file naming (NAME.mcap), header stamps from 0 s at 200 Hz."""
+    rosbags' file naming (NAME.mcap), header stamps from 0 s at 200 Hz.
+    """
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.typesys import Stores, get_typestore
 
@@ -976,7 +988,8 @@ def plain_rosbags_bag(path: Path, n: int = 200) -> Path:
 
 def test_play_sqlite3_and_plain_rosbags_bags_with_loop(graph, procs, tmp_path):
     """A sqlite3 bag (BagWriter), looped until Ctrl-C, and a bag from rosbags' own Writer
-    (v8, no QoS stored: played reliable); header stamps stay as recorded without --restamp."""
+    (v8, no QoS stored: played reliable); header stamps stay as recorded without --restamp.
+    """
     sq = small_bag(
         tmp_path / "sq", n=50, rate=100.0, storage="sqlite3", latched=False, stamp_offset_ns=2 * NS
     )
@@ -1035,7 +1048,8 @@ def test_roundtrip_simulator_record_play_analyzer(graph, procs, tmp_path, clock)
     the samples it held back for alignment, so with every message delivered the results
     agree to 1e-9. Best effort may lose a message on a loaded machine, and then the record
     is another one (a gap splits it): such a replay is played again, into a new analyzer.
-    bag_clock: the README's way, play_bag --clock and the analyzer on use_sim_time."""
+    bag_clock: the README's way, play_bag --clock and the analyzer on use_sim_time.
+    """
     bag = tmp_path / "round"
     sim = procs.start(
         str(BIN / "simulator"),
@@ -1056,7 +1070,7 @@ def test_roundtrip_simulator_record_play_analyzer(graph, procs, tmp_path, clock)
         "4.25 s of floor samples in the bag",
         poll_s=0.2,
     )
-    rc, out, err = procs.finish(rec, signal.SIGINT)
+    rc, _out, err = procs.finish(rec, signal.SIGINT)
     assert rc == 0, err
     procs.finish(sim, signal.SIGINT)
     counts = check_bag(bag)
@@ -1082,7 +1096,8 @@ def test_roundtrip_simulator_record_play_analyzer(graph, procs, tmp_path, clock)
 
     def replay(ns):
         """The bag played into a new analyzer in `ns`: (analyzer, results, its status once
-        it has published the result of the whole replay)."""
+        it has published the result of the whole replay).
+        """
         analyzer = procs.start(
             str(BIN / "analyzer"),
             "--ros-args",

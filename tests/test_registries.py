@@ -2,7 +2,8 @@
 file, reach the generated run settings, simulate flags and simulator parameters, and the
 analyze_bag JSON and summary, the analysis settings and the analyzer's /diagnostics.
 
-The nodes run as real processes that register the same extras before their main()."""
+The nodes run as real processes that register the same extras before their main().
+"""
 
 import json
 import math
@@ -151,7 +152,7 @@ def test_a_kind_must_agree_with_the_others_on_a_shared_setting(extras):
         name = "clash"
         run_settings = (SettingSpec("frequency", 2.0, "Hz", "other range", 0.5, 10.0),)
 
-    with pytest.raises(ValueError, match="frequency.*unlike sine, square"):
+    with pytest.raises(ValueError, match=r"frequency.*unlike sine, square"):
         excitations.register(Clash)
     with pytest.raises(ValueError, match="registered already"):
         excitations.register(SquareWave)

@@ -30,7 +30,7 @@ ROS_MODULES = (  # nodes, their shared ROS helpers, the executables around them
 
 
 def _modules() -> set[str]:
-    """ros_ws/src/PKG/PKG/a/b.py -> PKG.a.b, PKG/PKG/a/__init__.py -> PKG.a"""
+    """Map ros_ws/src/PKG/PKG/a/b.py -> PKG.a.b, PKG/PKG/a/__init__.py -> PKG.a."""
     return {
         ".".join(p.relative_to(SRC).with_suffix("").parts[1:]).removesuffix(".__init__")
         for p in SRC.glob("seat_*/seat_*/**/*.py")

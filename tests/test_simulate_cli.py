@@ -76,7 +76,7 @@ def dwell(tmp_path_factory):
 def test_json_summary_matches_a_settled_dwell_of_the_model(dwell):
     out, proc = dwell
     summary = json.loads((out / "dwell.json").read_text())
-    assert JSON_KEYS <= set(summary)
+    assert set(summary) >= JSON_KEYS
     assert summary["duration_s"] == 30.0
     assert summary["sample_rate_hz"] == 500.0
     assert summary["samples"] == 15000

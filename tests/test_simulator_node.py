@@ -1,5 +1,6 @@
 """The `simulator` node on a real ROS graph: the installed executable as a subprocess and a
-probe node in this process (DDS isolated per run by conftest.py). No mocks."""
+probe node in this process (DDS isolated per run by conftest.py). No mocks.
+"""
 
 import math
 import subprocess
@@ -51,7 +52,8 @@ def stop_process(proc):
 
 class Probe(GraphProbe):
     """Subscribes to one simulator's topics (all, or `only` these) and calls its services.
-    Arrival times are DDS reception times (system clock ns): a busy probe does not skew them."""
+    Arrival times are DDS reception times (system clock ns): a busy probe does not skew them.
+    """
 
     def __init__(self, ns="/seat", only=None):
         super().__init__(
@@ -201,7 +203,7 @@ def test_k1_out_of_range_is_refused_and_publishing_goes_on(sim):
 
 
 def test_k1_change_changes_the_cushion_response(sim):
-    proc, probe = sim
+    _proc, probe = sim
     seat = SeatParams()
     stiff = seat.replace(K1=120000.0)
     # the settled 5 mm dwell of the friction model (what the node runs), r.m.s. ratio
@@ -211,9 +213,7 @@ def test_k1_change_changes_the_cushion_response(sim):
     assert abs(after_exact - before_exact) > 0.1 * before_exact
 
     def enough(since_ns):
-        return lambda d: (
-            len(set(s for s in d["floor"] if s >= since_ns) & set(d["cushion"])) >= 1000
-        )
+        return lambda d: len({s for s in d["floor"] if s >= since_ns} & set(d["cushion"])) >= 1000
 
     probe.clear()
     probe.wait_until(enough(0), 30.0, "1000 samples")
@@ -234,7 +234,7 @@ def test_k1_change_changes_the_cushion_response(sim):
 
 
 def test_stop_start_and_reset_services(sim):
-    proc, probe = sim
+    _proc, probe = sim
     stop = probe.trigger("stop")
     assert stop.success
     stopped_ns = time.time_ns()  # samples published before the stop may still arrive
@@ -267,14 +267,14 @@ def test_stop_start_and_reset_services(sim):
 
 
 def test_diagnostics(sim):
-    proc, probe = sim
+    _proc, probe = sim
 
     def full_window(data):  # a status of a run >= 1 s long: its r.m.s. covers a whole second
         return next((s for s in statuses(data) if float(s[2]["sim_time_s"]) >= 1.0), None)
 
     probe.clear()
     level, message, values = probe.wait_until(full_window, 30.0, "a status after 1 s of run")
-    assert DIAG_KEYS <= set(values)
+    assert set(values) >= DIAG_KEYS
     assert values["excitation"] == "sine" and values["friction"] == SeatParams().friction
     assert values["nan_guards"] == "0"
     assert float(values["frequency_hz"]) == FREQ
@@ -294,7 +294,7 @@ def test_diagnostics(sim):
 
 def test_faster_than_real_time_publishes_clock(sim):
     """A second simulator, remapped to /fast, running 5x: sim time on /clock."""
-    _, probe = sim
+    _, _probe = sim
     fast = start_simulator(
         "-r",
         "__ns:=/fast",

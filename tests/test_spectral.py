@@ -98,7 +98,13 @@ def test_welch_mode_matches_scipy_welch_and_csd(window, overlap, detrend, res):
     )
     est.update(x, y)
     s = est.result()
-    kw = dict(fs=100.0, window=window, nperseg=est.nperseg, noverlap=est.noverlap, detrend=detrend)
+    kw = {
+        "fs": 100.0,
+        "window": window,
+        "nperseg": est.nperseg,
+        "noverlap": est.noverlap,
+        "detrend": detrend,
+    }
     f, gxx = signal.welch(x, **kw)
     _, gyy = signal.welch(y, **kw)
     _, gxy = signal.csd(x, y, **kw)
@@ -134,11 +140,11 @@ def test_h1_phase_sign_is_output_lag():
 @pytest.mark.parametrize(
     "kwargs",
     [
-        dict(method="welch"),
-        dict(method="welch", averaging="exponential", forgetting_time_s=7.0),
-        dict(method="whole_record"),
-        dict(method="whole_record", whole_record_oversample=3, detrend="linear"),
-        dict(method="auto", f_max_hz=20.0),
+        {"method": "welch"},
+        {"method": "welch", "averaging": "exponential", "forgetting_time_s": 7.0},
+        {"method": "whole_record"},
+        {"method": "whole_record", "whole_record_oversample": 3, "detrend": "linear"},
+        {"method": "auto", "f_max_hz": 20.0},
     ],
 )
 def test_incremental_equals_batch(kwargs):
@@ -355,7 +361,7 @@ def test_break_continuity_discards_partial_segment():
     est.break_continuity()
     assert est.n_segments == 3 and est.pending_samples == 0 and est.n_breaks == 1
     est.update(b, yb)
-    kw = dict(fs=fs, nperseg=100, noverlap=50)
+    kw = {"fs": fs, "nperseg": 100, "noverlap": 50}
     ga, gb = signal.welch(a, **kw)[1], signal.welch(b, **kw)[1]
     ca, cb = signal.csd(a, ya, **kw)[1], signal.csd(b, yb, **kw)[1]
     s = est.result()
@@ -434,30 +440,30 @@ def test_update_ignores_empty_blocks_and_rejects_bad_ones():
 @pytest.mark.parametrize(
     "kwargs",
     [
-        dict(fs=0.0),
-        dict(fs=-5.0),
-        dict(fs=float("nan")),
-        dict(fs="fast"),
-        dict(resolution_hz=0.0),
-        dict(resolution_hz=-0.1),
-        dict(resolution_hz=60.0),
-        dict(resolution_hz=1e-9),
-        dict(overlap=1.0),
-        dict(overlap=-0.1),
-        dict(averaging="median"),
-        dict(forgetting_time_s=0.0),
-        dict(method="magic"),
-        dict(f_max_hz=150.0),
-        dict(f_max_hz=0.0),
-        dict(window="no-such-window"),
-        dict(detrend="quadratic"),
-        dict(detrend=True),
-        dict(whole_record_oversample=0),
-        dict(whole_record_oversample=2.5),
+        {"fs": 0.0},
+        {"fs": -5.0},
+        {"fs": float("nan")},
+        {"fs": "fast"},
+        {"resolution_hz": 0.0},
+        {"resolution_hz": -0.1},
+        {"resolution_hz": 60.0},
+        {"resolution_hz": 1e-9},
+        {"overlap": 1.0},
+        {"overlap": -0.1},
+        {"averaging": "median"},
+        {"forgetting_time_s": 0.0},
+        {"method": "magic"},
+        {"f_max_hz": 150.0},
+        {"f_max_hz": 0.0},
+        {"window": "no-such-window"},
+        {"detrend": "quadratic"},
+        {"detrend": True},
+        {"whole_record_oversample": 0},
+        {"whole_record_oversample": 2.5},
     ],
 )
 def test_bad_constructor_arguments(kwargs):
-    args = dict(fs=FS)
+    args = {"fs": FS}
     args.update(kwargs)
     with pytest.raises(ValueError):
         TransmissibilityEstimator(**args)

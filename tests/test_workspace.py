@@ -70,7 +70,7 @@ def test_colcon_lists_every_package_as_ament_python(colcon_dirs):
         check=True,
     ).stdout
     listed = dict(re.findall(r"^(\S+)\s+\S+\s+\((\S+)\)$", out, re.M))
-    assert listed == {pkg: "ros.ament_python" for pkg in PACKAGES}
+    assert listed == dict.fromkeys(PACKAGES, "ros.ament_python")
 
 
 @pytest.mark.slow

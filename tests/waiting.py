@@ -7,7 +7,8 @@ POLL_S = 0.02
 
 def holds_within(predicate, timeout: float, poll_s: float = POLL_S):
     """predicate()'s first truthy value within `timeout` s (checked once more at the end),
-    else its last (falsy) value."""
+    else its last (falsy) value.
+    """
     deadline = time.monotonic() + timeout
     while True:
         value = predicate()
@@ -18,7 +19,8 @@ def holds_within(predicate, timeout: float, poll_s: float = POLL_S):
 
 def wait_until(predicate, timeout: float, what, poll_s: float = POLL_S):
     """predicate()'s first truthy value; AssertionError naming `what` (a string, or a
-    callable giving one, e.g. the state seen) after `timeout` s without it."""
+    callable giving one, e.g. the state seen) after `timeout` s without it.
+    """
     value = holds_within(predicate, timeout, poll_s)
     if not value:
         text = what() if callable(what) else what
@@ -28,7 +30,8 @@ def wait_until(predicate, timeout: float, what, poll_s: float = POLL_S):
 
 def wait_quiet(count, quiet_s: float, timeout: float, what):
     """Until count() has not changed for `quiet_s` s (what was in flight has arrived);
-    AssertionError naming `what` if it keeps changing for `timeout` s."""
+    AssertionError naming `what` if it keeps changing for `timeout` s.
+    """
     seen = [count(), time.monotonic()]
 
     def quiet():

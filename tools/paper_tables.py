@@ -94,7 +94,8 @@ def table1_section(seat: SeatParams, tables: dict) -> tuple[list[str], dict]:
 
 def table1_choices(seat: SeatParams, table) -> list[str]:
     """What Table 1 cannot decide, measured: each row is calibrate's default fit of a seat
-    that differs in one fixed value."""
+    that differs in one fixed value.
+    """
     free_c2 = ["K1", "C1", "K2", "C2"]
     variants = [
         ("default seat", {}, FREE, RATIO),
@@ -286,7 +287,7 @@ def main(argv=None) -> int:
     t1_lines, t1_stats = table1_section(seat, tables)
     print("table 1:", t1_stats["ours, friction (default)"], t1_stats["ours, leave-one-out"])
     choice_lines = table1_choices(seat, table)
-    t2_lines, t2, fits = table2_section(seat, tables, args.starts)
+    t2_lines, t2, _fits = table2_section(seat, tables, args.starts)
     out = Path(args.output)
     img = out.parent / "img"
     img.mkdir(parents=True, exist_ok=True)

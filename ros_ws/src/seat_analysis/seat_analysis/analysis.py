@@ -32,8 +32,8 @@ __all__ = [
     "MIN_FLOOR_AW",
     "AnalysisResult",
     "SeatAnalysis",
-    "analysis_settings",
     "aligner_for",
+    "analysis_settings",
     "analyze_records",
     "check_settings",
     "default_settings",
@@ -66,7 +66,8 @@ class SeatAnalysis:
     # ------------------------------------------------------------------ configuration
     def configure(self, settings: dict) -> set[str]:
         """Apply (validated) settings; returns the changed names. Changing the spectral
-        settings restarts the averaging cleanly; rate/DC/gap/weighting settings restart all."""
+        settings restarts the averaging cleanly; rate/DC/gap/weighting settings restart all.
+        """
         new = check_settings({**self.settings, **settings})
         changed = {k for k in new if new[k] != self.settings[k]}
         self.settings = new
@@ -120,7 +121,8 @@ class SeatAnalysis:
 
     def note_excitation_frequency(self, frequency_hz: float) -> None:
         """Instantaneous excitation frequency (simulator's `excitation/frequency`), NaN for
-        random inputs: after ~2 s worth of values it becomes the estimator's sweep hint."""
+        random inputs: after ~2 s worth of values it becomes the estimator's sweep hint.
+        """
         self._hint_track.append(float(frequency_hz))
         if math.isfinite(frequency_hz):
             self._swept = [min(self._swept[0], frequency_hz), max(self._swept[1], frequency_hz)]
@@ -168,7 +170,8 @@ class SeatAnalysis:
 
     def result(self) -> AnalysisResult:
         """The result so far: counters, stream metrics, the transmissibility once the first
-        spectral segment is complete, and the pair metrics."""
+        spectral segment is complete, and the pair metrics.
+        """
         s = self.settings
         c = self._aligner.counters
         res = AnalysisResult(

@@ -278,9 +278,10 @@ class AnalyzerNode(Node):
 
     def _restart_input_clock(self) -> None:
         """Stale detection counts from the next clock reading (start-up, reset,
-        re-subscription): with use_sim_time the clock reads 0 until /clock arrives."""
-        self._last_input: dict[str, float | None] = {s: None for s in STREAMS}
-        self._seen = {s: 0 for s in STREAMS}
+        re-subscription): with use_sim_time the clock reads 0 until /clock arrives.
+        """
+        self._last_input: dict[str, float | None] = dict.fromkeys(STREAMS)
+        self._seen = dict.fromkeys(STREAMS, 0)
 
     def _note_input(self) -> None:
         """The node-clock time of the newest change of each stream's received count."""
@@ -325,7 +326,8 @@ class AnalyzerNode(Node):
 
     def _use_flushed_result(self) -> bool:
         """The current result of the record as it stands, held-back samples included: a
-        flushed copy's (the analysis itself keeps waiting for the next samples)."""
+        flushed copy's (the analysis itself keeps waiting for the next samples).
+        """
         ghost = copy.deepcopy(self._analysis)
         if not self._fold_in(ghost, final=True):
             return False
@@ -339,7 +341,8 @@ class AnalyzerNode(Node):
 
     def _on_idle(self) -> None:
         """Steady-clock tick: publish the flushed result once the input has been silent for
-        idle_flush_s (not on a tick that is late: after a stall input may still be queued)."""
+        idle_flush_s (not on a tick that is late: after a stall input may still be queued).
+        """
         now = time.monotonic()
         previous, self._idle_tick = self._idle_tick, now
         received = tuple(self._analysis.counters["received"].values())

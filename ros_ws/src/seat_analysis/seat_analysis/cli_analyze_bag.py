@@ -215,7 +215,8 @@ def read_bag(
     """The two acceleration series and the optional excitation frequency track.
 
     excitation_topic None: the default topic if the bag has it as std_msgs/Float64; '' none;
-    anything else must be in the bag (BagError otherwise)."""
+    anything else must be in the bag (BagError otherwise).
+    """
     if floor_topic == seat_topic:
         raise CliError(f"the floor and seat topics are the same ('{floor_topic}')")
     with bag_io.open_bag(path) as bag:
@@ -240,7 +241,8 @@ def read_bag(
 
 def analyse(data: BagData, settings: dict) -> analysis.AnalysisResult:
     """analysis.analyze_records over the bag's arrays; CliError when there is nothing to
-    analyse (too few samples for one spectral segment, or a floor that does not move)."""
+    analyse (too few samples for one spectral segment, or a floor that does not move).
+    """
     for series, what in ((data.floor, "floor"), (data.seat, "seat")):
         if len(series) == 0:
             raise CliError(f"no messages on the {what} topic '{series.topic}'")

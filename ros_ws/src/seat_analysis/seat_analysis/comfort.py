@@ -1,5 +1,6 @@
 """ISO 2631-1 clause 6 metrics of a weighted acceleration (a_w, running r.m.s., MTVV, VDV,
-crest factor) and SEAT (ISO 10326-1), streaming and over whole records (no ROS)."""
+crest factor) and SEAT (ISO 10326-1), streaming and over whole records (no ROS).
+"""
 
 from __future__ import annotations
 
@@ -243,7 +244,8 @@ def seat_value_from_spectra(f, G_ff, H, kind: str = "Wk") -> float:
 
 class WeightedStreams:
     """The floor and seat streams of aligned blocks, each through its WeightingFilter (restarted
-    at every segment start) into its ComfortMetrics (``metrics["floor"]``, ``["seat"]``)."""
+    at every segment start) into its ComfortMetrics (``metrics["floor"]``, ``["seat"]``).
+    """
 
     STREAMS = ("floor", "seat")
 

@@ -1,5 +1,6 @@
 """The analyzer's /diagnostics KeyValues of a result: transmissibility, every metric of the
-metric registry, the report table and the aligner counters (no ROS)."""
+metric registry, the report table and the aligner counters (no ROS).
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,6 @@
 """The analyzer node's own settings beside the analysis settings: topics, message type,
-axis, QoS depth, rates and periods (no ROS)."""
+axis, QoS depth, rates and periods (no ROS).
+"""
 
 from __future__ import annotations
 

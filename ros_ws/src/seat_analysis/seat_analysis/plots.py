@@ -72,7 +72,8 @@ def weighted_histories(
     tau_s: float = 1.0,
 ) -> WeightedHistories:
     """Weighted running r.m.s. histories of two raw records (stamps [s], as-recorded values)
-    through the analysis' own aligner/weighting (see the module docstring)."""
+    through the analysis' own aligner/weighting (see the module docstring).
+    """
     s = analysis.check_settings(settings or {})
     al = analysis.aligner_for(s)
     al.push("floor", floor_stamps, floor_values)
@@ -198,7 +199,8 @@ def plot_weighted_histories(
     ax, hist: WeightedHistories, result: analysis.AnalysisResult | None = None
 ) -> None:
     """Running r.m.s. of the weighted floor and seat accelerations, a_w and MTVV annotated
-    (from ``result`` when given, else from the histories' own metrics)."""
+    (from ``result`` when given, else from the histories' own metrics).
+    """
     for key, rms, color in (
         ("floor", hist.floor_rms, FLOOR_COLOR),
         ("seat", hist.seat_rms, SEAT_COLOR),
@@ -243,7 +245,8 @@ def analysis_figure(
     title: str | None = None,
 ):
     """The three-panel figure (matplotlib Figure, Agg canvas). ``settings`` supplies the band
-    and the coherence threshold (analysis.check_settings fills in defaults)."""
+    and the coherence threshold (analysis.check_settings fills in defaults).
+    """
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 

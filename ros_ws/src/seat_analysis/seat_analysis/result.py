@@ -70,7 +70,8 @@ class AnalysisResult:
 
     def to_json(self, floor_topic: str, seat_topic: str) -> dict:
         """The analyze_bag JSON of INTERFACES.md (NaN becomes null) plus extras; every
-        metric at its JSON key."""
+        metric at its JSON key.
+        """
         doc = {
             "floor_topic": floor_topic,
             "seat_topic": seat_topic,

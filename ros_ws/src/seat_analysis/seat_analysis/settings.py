@@ -1,5 +1,6 @@
 """The analysis settings (the analyzer node's parameters, analyze_bag's -p): name, default,
-unit, range, description; the metrics' own settings are added from the metric registry."""
+unit, range, description; the metrics' own settings are added from the metric registry.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,6 @@
 """The status of a result: OK, WARN or ERROR with a one-line reason (the analyzer's
-diagnostics add STALE), and the warnings behind a WARN."""
+diagnostics add STALE), and the warnings behind a WARN.
+"""
 
 from __future__ import annotations
 
@@ -40,7 +41,8 @@ def status(
     res: AnalysisResult, settings: dict, received: dict, fs: float | None, progress: tuple
 ) -> tuple[str, str]:
     """(level, message) of a result; `received` per stream, `fs` the aligned rate (None
-    before it is known), `progress` (samples, nperseg) of the first spectral segment."""
+    before it is known), `progress` (samples, nperseg) of the first spectral segment.
+    """
     if received["floor"] == 0 or received["seat"] == 0:
         missing = [k for k in ("floor", "seat") if received[k] == 0]
         return "ERROR", f"no samples on the {' and '.join(missing)} stream"

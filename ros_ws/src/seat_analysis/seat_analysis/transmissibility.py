@@ -1,8 +1,10 @@
 """The transmissibility part of a result: the search band (within what a sweep has covered),
-resonance, peak, damping, low-coherence count and the report table (docs/analysis.md)."""
+resonance, peak, damping, low-coherence count and the report table (docs/analysis.md).
+"""
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 
@@ -18,7 +20,8 @@ UNEXCITED_COHERENCE = 1e-3  # ... get this coherence for the peak search (exclud
 
 def search_band(spec: spectral.Spectrum, settings: dict, swept) -> tuple[float, float]:
     """The search band, within the frequencies a sweep has covered so far (+-3 bins):
-    while a sweep is on its way, the bins it has not reached hold only leakage."""
+    while a sweep is on its way, the bins it has not reached hold only leakage.
+    """
     lo, hi = settings["band_low_hz"], settings["band_high_hz"]
     f_min, f_max = swept
     if spec.excitation != "sweep" or not f_min <= f_max:
@@ -30,7 +33,8 @@ def search_band(spec: spectral.Spectrum, settings: dict, swept) -> tuple[float, 
 
 def without_unexcited_bins(spec: spectral.Spectrum, band) -> spectral.Spectrum:
     """The spectrum with bins the input barely excites marked incoherent: their H is a
-    ratio of leakage and noise (e.g. everywhere but the tone of a sine dwell)."""
+    ratio of leakage and noise (e.g. everywhere but the tone of a sine dwell).
+    """
     sel = (spec.frequency_hz >= band[0]) & (spec.frequency_hz <= band[1])
     if not np.any(sel):
         return spec
@@ -41,7 +45,7 @@ def without_unexcited_bins(spec: spectral.Spectrum, band) -> spectral.Spectrum:
 
 
 def band_edge(spec: spectral.Spectrum, band, f_peak: float) -> str:
-    """ "low"/"high" when f_peak is the first/last bin the peak search used, else ""."""
+    """Either "low"/"high" when f_peak is the first/last bin the peak search used, else ""."""
     f = spec.frequency_hz
     usable = (
         (f >= band[0])
@@ -71,10 +75,8 @@ def _peak(res: AnalysisResult, spec: spectral.Spectrum, peak_spec, band) -> None
         res.peak_at_band_edge = band_edge(peak_spec, band, res.resonance_frequency_hz)
     except ValueError:
         pass
-    try:
+    with contextlib.suppress(ValueError):
         res.damping_ratio = spectral.damping_ratio(peak_spec, band)
-    except ValueError:
-        pass
 
 
 def report_rows(spec: spectral.Spectrum, settings: dict) -> list[dict]:

@@ -171,7 +171,8 @@ def _taper(f_hz: np.ndarray, fs: float) -> np.ndarray:
 def band_limited_response(kind: str, f_hz, fs: float) -> np.ndarray:
     """The response the digital weighting realises at sample rate fs [Hz]: the exact H up
     to 0.4 fs, rolled smoothly to zero at fs/2 (a real sampled filter cannot have the
-    complex value H(fs/2) at the Nyquist frequency; the standard's band ends at 80 Hz)."""
+    complex value H(fs/2) at the Nyquist frequency; the standard's band ends at 80 Hz).
+    """
     fs = check_fs(fs, _MIN_FS)
     f = np.asarray(f_hz, dtype=float)
     return weighting_response(kind, f) * _taper(f, fs)

@@ -30,6 +30,7 @@ not be created is not left behind; one the disk stopped mid-way keeps what was w
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import time
 
@@ -240,10 +241,8 @@ def _record(bag, selection, args, ros_args, stop: StopFlag) -> int:
             )
         except Exception as exc:  # bad --ros-args, rmw failure: nothing recorded yet
             bag.abort()
-            try:
+            with contextlib.suppress(BagError):
                 remove_bag(bag.path)
-            except BagError:
-                pass
             return print_error(PROG, f"cannot start: {exc}")
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)

@@ -79,7 +79,8 @@ def plan_topics(
     default_depth: int = 100,
 ) -> list[TopicPlan]:
     """The topics to play (all, or ``topics``), their output names and publisher QoS (as
-    recorded: seat_common.bag.playback_qos). BagError / ValueError with a one-line reason."""
+    recorded: seat_common.bag.playback_qos). BagError / ValueError with a one-line reason.
+    """
     available = reader.topics
     counts = reader.message_counts
     if topics:
@@ -127,7 +128,8 @@ def plan_topics(
 # --------------------------------------------------------------------------------------------
 def header_kind(fields: Mapping[str, str]) -> str:
     """How to restamp a type from its fields (``Msg.get_fields_and_field_types()``):
-    'patch' (header first), 'full' (a header field elsewhere) or '' (no header)."""
+    'patch' (header first), 'full' (a header field elsewhere) or '' (no header).
+    """
     items = list(fields.items())
     if (
         items
@@ -142,7 +144,8 @@ def header_kind(fields: Mapping[str, str]) -> str:
 
 def patch_header_stamp(raw: bytes | memoryview, stamp_ns: int) -> bytes:
     """CDR bytes of a message whose first field is a std_msgs/Header, with header.stamp set
-    to ``stamp_ns`` (the stamp is 4-aligned right after the 4-byte encapsulation header)."""
+    to ``stamp_ns`` (the stamp is 4-aligned right after the 4-byte encapsulation header).
+    """
     if len(raw) < 12 or raw[0] != 0 or raw[1] not in (0, 1, 2, 3):
         raise ValueError("not a plain CDR message")
     sec, nsec = divmod(int(stamp_ns), _NS)
@@ -225,7 +228,8 @@ def wait_until(
 
 class _ReadAhead:
     """Iterate a message generator that a background thread reads ahead (MCAP chunks are
-    decompressed and parsed there, not in the timing loop)."""
+    decompressed and parsed there, not in the timing loop).
+    """
 
     _END = object()
 
@@ -298,7 +302,8 @@ class PlayResult:
 
 class Player:
     """Plays a bag's messages on their recorded timeline through caller-given callbacks
-    (the ROS shell publishes; tests and benchmarks may count)."""
+    (the ROS shell publishes; tests and benchmarks may count).
+    """
 
     def __init__(
         self,
@@ -346,7 +351,8 @@ class Player:
         """Play (every pass when looping) until done or ``should_stop()``.
 
         ``emit(plan_index, raw, record_time_ns, bag_time_now_ns)`` publishes one message;
-        ``emit_clock(bag_time_ns)`` one /clock tick (only with clock_hz)."""
+        ``emit_clock(bag_time_ns)`` one /clock tick (only with clock_hz).
+        """
         timing = TimingStats()
         published = passes = ticks = 0
         topics = [p.topic for p in self.plans]

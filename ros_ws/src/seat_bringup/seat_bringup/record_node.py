@@ -75,7 +75,8 @@ def qos_spec_from_rclpy(q: QoSProfile) -> QosSpec:
 
 def rclpy_qos(spec: QosSpec) -> QoSProfile:
     """QosSpec -> QoSProfile for a publisher or subscription (unknown -> a sane default;
-    infinite durations stay the rmw default)."""
+    infinite durations stay the rmw default).
+    """
     history = HistoryPolicy.KEEP_ALL if spec.history == "keep_all" else HistoryPolicy.KEEP_LAST
     profile = QoSProfile(
         history=history,
@@ -101,7 +102,7 @@ def rclpy_qos(spec: QosSpec) -> QoSProfile:
 
 
 class _Recorded:
-    __slots__ = ("msgtype", "msg_class", "request", "subscription")
+    __slots__ = ("msg_class", "msgtype", "request", "subscription")
 
     def __init__(self, msgtype, msg_class, request, subscription):
         self.msgtype = msgtype
@@ -185,7 +186,8 @@ class Recorder:
 
     def _take_pending(self, topic: str, subscription) -> None:
         """Record what `subscription` has received but the executor not yet taken: destroying
-        it would drop those messages. Taken as rclpy's wait_for_message takes one."""
+        it would drop those messages. Taken as rclpy's wait_for_message takes one.
+        """
         record = self._callback(topic)
         with subscription.handle:
             while True:

@@ -59,7 +59,8 @@ def absolute_topic(name: str) -> str:
 
 class TopicSelection:
     """Which graph topics to record: an explicit list, a regex and/or all; minus an exclude
-    regex. Hidden topics (a name part starting with '_') only when listed or included."""
+    regex. Hidden topics (a name part starting with '_') only when listed or included.
+    """
 
     def __init__(
         self,
@@ -92,7 +93,8 @@ class TopicSelection:
         self, graph: Iterable[tuple[str, Sequence[str]]], known: Iterable[str] = ()
     ) -> list[tuple[str, str, str]]:
         """New topics to subscribe: [(topic, type, warning or '')] from the graph's
-        (name, types) list; a topic with several types records the first (as rosbag2)."""
+        (name, types) list; a topic with several types records the first (as rosbag2).
+        """
         done = set(known)
         out = []
         for name, types in sorted(graph):
@@ -129,7 +131,8 @@ def default_bag_name(now: float | None = None) -> str:
 
 def import_message_class(msgtype: str) -> Any:
     """'pkg/msg/Name' (or 'pkg/Name') -> the Python class pkg.msg.Name; ValueError if not
-    importable."""
+    importable.
+    """
     parts = str(msgtype).split("/")
     if len(parts) == 2:
         parts = [parts[0], "msg", parts[1]]

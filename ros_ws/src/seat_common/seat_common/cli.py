@@ -1,10 +1,12 @@
 """What every seatvib CLI shares (no rclpy): a parser whose errors are one line and exit 2,
 `CliError`, outputs written all or nothing (`StagedOutputs`), and `run_cli`, how a CLI ends:
-one line on stderr and exit 1 for an error, 130 for Ctrl-C or SIGTERM."""
+one line on stderr and exit 1 for an error, 130 for Ctrl-C or SIGTERM.
+"""
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import shutil
@@ -21,7 +23,8 @@ class CliError(Exception):
 
 class CliParser(argparse.ArgumentParser):
     """argparse with usage errors as one line `PROG: error: ...` and exit status 2 (the
-    usage stays behind --help)."""
+    usage stays behind --help).
+    """
 
     def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {' '.join(message.split())}\n")
@@ -29,7 +32,8 @@ class CliParser(argparse.ArgumentParser):
 
 def number_type(minimum: float, strict: bool = False, integer: bool = False):
     """An argparse `type`: a finite number (an integer with `integer`) >= minimum (> with
-    `strict`)."""
+    `strict`).
+    """
     kind = "an integer" if integer else "a number"
 
     def parse(text: str):
@@ -90,7 +94,8 @@ def print_error(prog: str, text: object, status: int = 1) -> int:
 
 def input_extent(path: str | os.PathLike) -> Path:
     """What an input protects, resolved (links followed): a bag directory, also when given as
-    its metadata.yaml or one of its storage files; any other file or directory itself."""
+    its metadata.yaml or one of its storage files; any other file or directory itself.
+    """
     p = Path(path).resolve()
     if p.is_file() and (p.name == "metadata.yaml" or (p.parent / "metadata.yaml").is_file()):
         return p.parent
@@ -118,7 +123,8 @@ def check_inputs_kept(
     error: type[Exception] = CliError,
 ) -> None:
     """The one check every CLI runs: no output resolves to an input, into an input bag, or
-    to a directory holding one (resolved paths, symbolic and hard links included)."""
+    to a directory holding one (resolved paths, symbolic and hard links included).
+    """
     extents = [(Path(i), input_extent(i)) for i in inputs if i]
     for key, target in targets.items():
         if not target:
@@ -144,7 +150,8 @@ class StagedOutputs:
     `directories`: key -> how to remove an existing target of that key at commit (the caller
     decides beforehand whether it may be replaced); `tmp(key)` is then a path to create.
     `inputs`: files and bags the outputs must leave alone (:func:`check_inputs_kept`; more
-    can be given later with `protect`)."""
+    can be given later with `protect`).
+    """
 
     def __init__(
         self,
@@ -246,10 +253,8 @@ class StagedOutputs:
                 tmp.unlink(missing_ok=True)
         self._tmp = {}
         for d in reversed(self._created):
-            try:
+            with contextlib.suppress(OSError):
                 d.rmdir()
-            except OSError:
-                pass
         self._created = []
 
 
@@ -266,7 +271,8 @@ def run_cli(
     """Run a CLI's `work()` the way every seatvib CLI ends: (0, its result), or after one
     line on stderr (1, None) for an expected error or a bug, (130, None) for Ctrl-C or
     SIGTERM ("interrupted, nothing written"). `on_failure()` runs first on every failure
-    (discard staged outputs, close a progress bar)."""
+    (discard staged outputs, close a progress bar).
+    """
     try:
         previous = signal.signal(signal.SIGTERM, _raise_interrupt)
     except ValueError:  # not the main thread (in-process use)
@@ -304,7 +310,8 @@ def run_staged(
     inputs: Iterable[str | os.PathLike | None] = (),
 ) -> tuple[int, object]:
     """`run_cli` of `work(outputs)`, outputs = StagedOutputs(targets, inputs=inputs): every
-    staged output is discarded on any failure (after `on_failure()`)."""
+    staged output is discarded on any failure (after `on_failure()`).
+    """
     staged: list[StagedOutputs] = []
 
     def run():

@@ -16,7 +16,8 @@ def finite_or_none(value) -> float | None:
 
 def jsonable(obj):
     """`obj` with numpy arrays and scalars as Python lists and numbers, tuples as lists and
-    every non-finite float as None (recursively through dicts and lists)."""
+    every non-finite float as None (recursively through dicts and lists).
+    """
     if isinstance(obj, dict):
         return {k: jsonable(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):

@@ -81,7 +81,8 @@ def _node_value(node, where: str):
 
 def load_yaml(path: str | Path, what: str = "params file"):
     """The YAML document of `path` (None if empty), scalars typed as rcl types them;
-    ValueError with a one-line reason (`what` names the file in it)."""
+    ValueError with a one-line reason (`what` names the file in it).
+    """
     from ruamel.yaml import YAML
     from ruamel.yaml.error import YAMLError
 
@@ -138,7 +139,8 @@ def _has_params(section) -> bool:
 
 def node_sections(doc, where: str) -> dict[str, dict]:
     """Node name (as written; nested namespace keys joined to '/ns/node') -> its parameters,
-    for every section of a params document; ValueError for a section without ros__parameters."""
+    for every section of a params document; ValueError for a section without ros__parameters.
+    """
     if not isinstance(doc, dict):
         raise ValueError(f"{where} has no node sections")
     sections: dict[str, dict] = {}
@@ -168,7 +170,8 @@ def node_sections(doc, where: str) -> dict[str, dict]:
 
 def matches(section: str, node_name: str | None) -> bool:
     """True if a section named `section` applies to a node `node_name` (its name or its
-    fully qualified name; None: any node): `/**`, the same name, or a name ending in it."""
+    fully qualified name; None: any node): `/**`, the same name, or a name ending in it.
+    """
     if node_name is None:
         return True
     name, node = section.strip("/"), node_name.strip("/")

@@ -1,5 +1,6 @@
 """Data files of the suite's packages: a package's config/ in its source tree (editable
-installs, this repo's .venv), else the installed share/<package>/config of an ament index."""
+installs, this repo's .venv), else the installed share/<package>/config of an ament index.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,6 @@
 """One schema for every declared setting (seat parameters, run, analysis, optimizer and node
-settings): name, default, unit, range, description; checks and parsing with one-line reasons."""
+settings): name, default, unit, range, description; checks and parsing with one-line reasons.
+"""
 
 from __future__ import annotations
 
@@ -63,7 +64,8 @@ def _spec(name: str, specs: Specs, what: str) -> SettingSpec:
 
 def check_setting(name: str, value, specs: Specs, what: str = "setting") -> None:
     """Raise ValueError with a one-line reason if `value` is not valid for setting `name`
-    of the table `specs` (`what` names the kind of setting in the message)."""
+    of the table `specs` (`what` names the kind of setting in the message).
+    """
     spec = _spec(name, specs, what)
     kind = type(spec.default)
     if kind is bool:
@@ -94,7 +96,8 @@ def coerce(name: str, value, specs: Specs):
 
 def merge_settings(values: Mapping, specs: Specs, label: str) -> dict:
     """The defaults of the table `specs` updated with `values`, each one checked (an integer
-    is taken for a float setting); ValueError naming the first bad one."""
+    is taken for a float setting); ValueError naming the first bad one.
+    """
     merged = defaults(specs)
     for name, value in values.items():
         if name not in specs:
@@ -124,7 +127,8 @@ def parse_setting(name: str, text: str, specs: Specs, what: str = "setting"):
 
 def parse_overrides(items: list[str], specs: Specs, what: str = "setting") -> dict:
     """`-p NAME=VALUE` items of a command line -> {name: typed value}; ValueError (one
-    line) for a malformed item, a repeated or unknown name, or a value of the wrong type."""
+    line) for a malformed item, a repeated or unknown name, or a value of the wrong type.
+    """
     values: dict = {}
     for item in items:
         name, sep, text = item.partition("=")

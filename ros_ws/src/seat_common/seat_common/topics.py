@@ -1,5 +1,6 @@
 """Names the suite's packages share: the namespace, the simulator's and the analyzer's topics
-(INTERFACES.md, relative to the namespace), the joint names and standard gravity."""
+(INTERFACES.md, relative to the namespace), the joint names and standard gravity.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,6 @@
 """Argument checks shared by the core modules: one-line ValueError reasons naming the
-argument. Plain Python, no rclpy."""
+argument. Plain Python, no rclpy.
+"""
 
 from __future__ import annotations
 

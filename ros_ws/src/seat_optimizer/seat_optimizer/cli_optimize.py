@@ -75,8 +75,9 @@ def build_parser() -> argparse.ArgumentParser:
 def complete_result(result: dict) -> dict:
     """The core's result plus what the node and CLI layer add, only when missing:
     `sample_points`, the LHS samples with their true tr/f_hz (paper units), i.e. the core's
-    `sample_designs` under the name the demo reads. (Here, not in the node, so the CLI
-    imports no ROS; the node imports it from here.)"""
+    `sample_designs` under the name the demo reads. Here, not in the node, so the CLI
+    imports no ROS; the node imports it from here.
+    """
     if "sample_points" not in result and "sample_designs" in result:
         result["sample_points"] = result["sample_designs"]
     return result

@@ -1,5 +1,6 @@
 """`OptimizerConfig`: one validated, immutable set of the optimizer settings table; the
-named presets (override sets of the paper's defaults) and config files."""
+named presets (override sets of the paper's defaults) and config files.
+"""
 
 from __future__ import annotations
 
@@ -18,7 +19,8 @@ __all__ = ["IMPROVED_OVERRIDES", "PRESETS", "OptimizerConfig", "load_config_file
 class OptimizerConfig(Mapping[str, Any]):
     """One validated, immutable set of every optimizer setting (OPTIMIZER_SETTINGS has the
     units, ranges and descriptions); a setting reads as an attribute (``config.samples``).
-    Construction validates: a bad or absurd value raises ValueError with a reason."""
+    Construction validates: a bad or absurd value raises ValueError with a reason.
+    """
 
     __slots__ = ("_values",)
 
@@ -85,7 +87,8 @@ class OptimizerConfig(Mapping[str, Any]):
 
 def load_config_file(path: str | Path, node_name: str = "optimizer") -> OptimizerConfig:
     """A config from YAML: a flat mapping of settings, or a ROS 2 params file
-    (``<node or /**>: ros__parameters: {...}``). ValueError with a reason."""
+    (``<node or /**>: ros__parameters: {...}``). ValueError with a reason.
+    """
     doc = load_yaml(path, "config")
     if doc is None:
         doc = {}

@@ -2,7 +2,8 @@
 a process pool, or anything with the same `submit` whose futures have `done`, `result` and
 `cancel` (a Dask ``distributed.Client``, or its ``get_executor()``). Results are placed by
 design index, so every executor gives the same numbers; `cancel` is polled between
-submissions and while waiting."""
+submissions and while waiting.
+"""
 
 from __future__ import annotations
 
@@ -52,7 +53,8 @@ class InProcessExecutor(concurrent.futures.Executor):
 
 def _init_worker(initializer: Callable[[], None] | None) -> None:
     """Pool worker start: OpenBLAS on one thread (two workers with two spinning BLAS threads
-    each would fight over two cores), then the problem's own initializer."""
+    each would fight over two cores), then the problem's own initializer.
+    """
     for fn in blas_setters():
         fn(1)
     if initializer is not None:
@@ -84,7 +86,8 @@ def evaluate_designs(
 
     `cancel` is polled before each submission and every POLL_S while waiting; it raises
     OptimizationCancelled(stage, designs done) and cancels what has not started.
-    `progress(done, n)` after each finished design."""
+    `progress(done, n)` after each finished design.
+    """
     futures: dict = {}  # future -> design index
     done = 0
 

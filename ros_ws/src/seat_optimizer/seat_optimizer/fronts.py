@@ -1,5 +1,6 @@
 """Fronts of objective vectors (minimisation): non-dominated filter, an even spread along a
-front, the decision rules (knee, pymoo's ASF) and pymoo's hypervolume indicator."""
+front, the decision rules (knee, pymoo's ASF) and pymoo's hypervolume indicator.
+"""
 
 from __future__ import annotations
 
@@ -14,7 +15,8 @@ DECISION_RULES = ("knee", "asf")
 
 def non_dominated(F, mask=None) -> np.ndarray:
     """Indices of the non-dominated rows of F (minimisation) among the finite rows (and
-    those `mask` keeps), duplicates kept once, sorted by the first objective."""
+    those `mask` keeps), duplicates kept once, sorted by the first objective.
+    """
     F = np.asarray(F, float)
     ok = np.all(np.isfinite(F), axis=1)
     if mask is not None:
@@ -35,7 +37,8 @@ def non_dominated(F, mask=None) -> np.ndarray:
 
 def spread_subset(F, k: int) -> np.ndarray:
     """Indices of at most k rows of a front spread evenly along it (sorted by the first
-    objective, equally spaced ranks, both extremes included)."""
+    objective, equally spaced ranks, both extremes included).
+    """
     F = np.asarray(F, float)
     order = np.argsort(F[:, 0], kind="stable")
     if k <= 0 or k >= len(F):
@@ -59,7 +62,8 @@ def _normalize(F):
 
 def knee_point(F) -> int:
     """Index of the knee of a 2-objective front: normalised to [0, 1] by its own range, the
-    point with the largest distance below the line through the two extreme points."""
+    point with the largest distance below the line through the two extreme points.
+    """
     F = np.asarray(F, float)
     if len(F) <= 2:
         return int(np.argmin(_normalize(F).sum(axis=1))) if len(F) else -1
@@ -87,7 +91,8 @@ def asf_point(F, weights) -> int:
 
 def select(F, rule: str, weights=(0.5, 0.5)) -> int:
     """Index of the design `rule` (knee or asf) picks from front F (with one objective: its
-    minimum)."""
+    minimum).
+    """
     F = np.asarray(F, float)
     if F.ndim == 2 and F.shape[1] == 1 and len(F):
         return int(np.argmin(F[:, 0]))
@@ -101,7 +106,8 @@ def select(F, rule: str, weights=(0.5, 0.5)) -> int:
 def hypervolume(F, ref_point, ideal, nadir) -> float:
     """pymoo Hypervolume of F (minimisation) after normalising with (ideal, nadir); the
     reference point is given in the original units. Points not better than the reference
-    point in every objective add nothing."""
+    point in every objective add nothing.
+    """
     F = np.atleast_2d(np.asarray(F, float))
     F = F[np.all(np.isfinite(F), axis=1)]
     if len(F) == 0:

@@ -1,5 +1,6 @@
 """NSGA-II (pymoo) on a surrogate or directly on the true model, and the reference front.
-How the settings map onto pymoo's SBX and PM operators: docs/optimizer.md."""
+How the settings map onto pymoo's SBX and PM operators: docs/optimizer.md.
+"""
 
 from __future__ import annotations
 
@@ -56,7 +57,8 @@ class SurrogateProblem(_OutputsProblem):
 
 class TrueModelProblem(_OutputsProblem):
     """NSGA-II on the true model: the problem's vectorised evaluation where it has one,
-    else through `evaluator` (a TrueModelEvaluator)."""
+    else through `evaluator` (a TrueModelEvaluator).
+    """
 
     def __init__(self, problem: Problem, evaluator=None):
         super().__init__(problem)
@@ -73,7 +75,8 @@ class TrueModelProblem(_OutputsProblem):
 
 def nsga_settings(s: Mapping, population: int | None = None, generations: int | None = None):
     """The NSGA-II settings of an optimizer settings mapping (population and generations
-    replaced when given)."""
+    replaced when given).
+    """
     return {
         "population": population or s["nsga_population"],
         "generations": generations or s["nsga_generations"],
@@ -108,7 +111,8 @@ def run_nsga2(
 ):
     """NSGA-II (pymoo, ask/advance loop) -> (X, F) of the final non-dominated set, sorted by
     the first objective. `cancel` is polled before every generation; `progress(generation,
-    fraction)` after."""
+    fraction)` after.
+    """
     algo = _nsga2(settings)
     n_gen = settings["generations"]
     algo.setup(problem, termination=("n_gen", n_gen), seed=int(seed), verbose=False)
@@ -137,7 +141,8 @@ def reference_front(
 ):
     """(X, F, seconds) of NSGA-II run directly on the vectorised true model with
     reference_population x reference_generations; cached per problem and settings within
-    the process (seed fixed: REFERENCE_SEED)."""
+    the process (seed fixed: REFERENCE_SEED).
+    """
     problem = build_problem(settings)
     nsga = nsga_settings(
         settings, settings["reference_population"], settings["reference_generations"]

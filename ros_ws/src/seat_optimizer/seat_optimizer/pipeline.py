@@ -1,6 +1,7 @@
 """The optimization pipeline, shared by the node and the CLI (no rclpy): the stages of
 `stages/` composed into one deterministic run. What each stage does and what its numbers
-mean: docs/optimizer.md."""
+mean: docs/optimizer.md.
+"""
 
 from __future__ import annotations
 

@@ -30,8 +30,8 @@ __all__ = [
     "optimization_figure",
     "plot_objectives",
     "plot_transmissibility",
-    "transmissibility_curves",
     "save_png",
+    "transmissibility_curves",
 ]
 
 F_MIN_HZ, F_MAX_HZ = 0.5, 20.0
@@ -81,7 +81,8 @@ def plot_objectives(ax, result: dict) -> None:
 
 def transmissibility_curves(result: dict, frequency_hz=None) -> dict:
     """{"frequency_hz", "before", "after" (None without a selected design), "friction"}:
-    |H| of the cushion for the base seat and for it with the selected design."""
+    |H| of the cushion for the base seat and for it with the selected design.
+    """
     cfg = OptimizerConfig.from_mapping(result["config"])
     base = base_seat_from_settings(cfg)
     friction = cfg.friction if cfg.friction in model.LINEAR_MODES else "equivalent"

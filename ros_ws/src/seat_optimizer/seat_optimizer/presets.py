@@ -1,6 +1,7 @@
 """Named override sets of the optimizer's defaults (the paper's configuration), checked
 against the settings table when a config is made from them (`config.OptimizerConfig.preset`).
-Plain data: importing it costs nothing (the demo reads it)."""
+Plain data: importing it costs nothing (the demo reads it).
+"""
 
 from __future__ import annotations
 

@@ -1,6 +1,7 @@
 """A name -> class registry, the extension point of problems and surrogates (as pymoo's
 operators or rosbags' storage plugins): a new one is a class in its own module that calls
-`register`."""
+`register`.
+"""
 
 from __future__ import annotations
 
@@ -22,7 +23,8 @@ class Registry(Generic[T]):
 
     def register(self, cls: type[T]) -> type[T]:
         """Add `cls` under ``cls.name`` (a class decorator); a second class under a taken
-        name is refused."""
+        name is refused.
+        """
         name = getattr(cls, "name", None)
         if not isinstance(name, str) or not name.isidentifier():
             raise ValueError(f"a {self.what} needs a `name` that is an identifier, got {name!r}")

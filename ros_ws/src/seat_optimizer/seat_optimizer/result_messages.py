@@ -1,5 +1,6 @@
 """What the optimizer node publishes of a result: the Pareto front as a Float64MultiArray,
-the selected design in SI for `apply`, and the summary and KeyValues of its diagnostics."""
+the selected design in SI for `apply`, and the summary and KeyValues of its diagnostics.
+"""
 
 from __future__ import annotations
 
@@ -67,7 +68,8 @@ def result_summary(result: dict) -> str:
 
 def result_values(result: dict) -> dict:
     """The diagnostics' KeyValues of a result: the selected design, each of its outputs
-    (simulated, predicted, baseline, reduction) and the front's size and hypervolume."""
+    (simulated, predicted, baseline, reduction) and the front's size and hypervolume.
+    """
     values: dict = {}
     sel = result.get("selected") or {}
     base = result.get("baseline") or {}

@@ -1,5 +1,6 @@
 """Setting double parameters of another node through its `set_parameters` service
-(rcl_interfaces/srv/SetParameters), as the optimizer's `apply` pushes a design."""
+(rcl_interfaces/srv/SetParameters), as the optimizer's `apply` pushes a design.
+"""
 
 from __future__ import annotations
 
@@ -16,7 +17,8 @@ RETRY_S = 2.0  # a request is sent again after this long without an answer
 
 class ParameterPusher:
     """One SetParameters client per service, created on first use in `callback_group` (a
-    reentrant group: the answer is completed by another executor thread)."""
+    reentrant group: the answer is completed by another executor thread).
+    """
 
     def __init__(self, node: Node, callback_group) -> None:
         self._node = node
@@ -52,7 +54,8 @@ class ParameterPusher:
 
     def push(self, service: str, values: dict[str, float], timeout_s: float) -> tuple[bool, str]:
         """Set `values` (name -> double) in one request: (True, "") if the node accepted
-        every one, else (False, the reason: not available, no answer, its refusals)."""
+        every one, else (False, the reason: not available, no answer, its refusals).
+        """
         client = self._client(service)
         deadline = time.monotonic() + timeout_s
         while not client.service_is_ready():

@@ -1,7 +1,8 @@
 """The optimizer's settings: one table (name, default, unit, range, description) that the
 node declares as parameters and `optimize --config` / `-p` read, with the checks of their
 combinations. Problems and surrogates add their own settings to the table. Defaults = the
-paper's configuration (Table 3, Section 5.2); `config.OptimizerConfig` is one validated set."""
+paper's configuration (Table 3, Section 5.2); `config.OptimizerConfig` is one validated set.
+"""
 
 from __future__ import annotations
 
@@ -304,7 +305,8 @@ def _build_table() -> dict[str, SettingSpec]:
 
 class _SettingsTable(Mapping[str, SettingSpec]):
     """name -> SettingSpec of every optimizer setting, rebuilt when a problem or surrogate
-    is registered."""
+    is registered.
+    """
 
     def __init__(self) -> None:
         self._versions: tuple[int, int] | None = None

@@ -70,7 +70,8 @@ class DesignSpace:
 
     def latin_hypercube(self, n: int, rng: np.random.Generator) -> np.ndarray:
         """n designs by Latin hypercube sampling (scipy.stats.qmc, one stratum per design
-        and variable, random position inside it), shape (n, 4), paper units."""
+        and variable, random position inside it), shape (n, 4), paper units.
+        """
         from scipy.stats import qmc  # imported here: pool workers do not need it
 
         if n < 1:

@@ -60,7 +60,8 @@ def _volume_change(p, height: float) -> float:
 
 def reference_volume(p, k1=None):
     """V_ref [m^3] that gives the stiffness K1 (default p.K1; an array for many designs) at
-    the reference load and height (M14)."""
+    the reference load and height (M14).
+    """
     k1 = p.K1 if k1 is None else np.asarray(k1, dtype=float)
     pg = spring_force(p, p.reference_load_mass) / p.air_spring_area
     denominator = k1 + pg * p.air_spring_area_gradient
@@ -74,7 +75,8 @@ def reference_volume(p, k1=None):
 
 def state(p, load_mass: float | None = None, height: float | None = None) -> AirSpringState:
     """The levelled air spring carrying `load_mass` at ride height `height` (defaults: the
-    seat's own load_mass and suspension_height). ValueError if no such spring exists."""
+    seat's own load_mass and suspension_height). ValueError if no such spring exists.
+    """
     load = p.load_mass if load_mass is None else load_mass
     h = p.suspension_height if height is None else height
     area = effective_area(p, h)
@@ -101,7 +103,8 @@ def stiffness(p, load_mass: float | None = None, height: float | None = None) ->
 
 def stiffness_of_designs(p, k1) -> np.ndarray:
     """The air spring stiffness at p's load and ride height for many reference stiffnesses
-    `k1` (design variables K1), vectorised: what `stiffness` gives for p.replace(K1=k)."""
+    `k1` (design variables K1), vectorised: what `stiffness` gives for p.replace(K1=k).
+    """
     k1 = np.asarray(k1, dtype=float)
     if p.air_spring == "constant":
         return k1.copy()

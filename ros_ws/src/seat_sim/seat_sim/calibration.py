@@ -62,7 +62,8 @@ class MeasuredTable:
 
     def subset(self, keep) -> MeasuredTable:
         """The table restricted to the points `keep` (indices or a mask); a record keeps
-        its whole floor and seat series."""
+        its whole floor and seat series.
+        """
         return MeasuredTable(
             self.frequency_hz[keep], self.transmissibility[keep], self.excitation, self.source
         )

@@ -99,7 +99,8 @@ class SineResponse:
 
 def sine_response(p: SeatParams, frequency_hz, amplitude_m) -> SineResponse:
     """Harmonic balance of the seat under floor displacement sines `amplitude_m` [m] (a
-    scalar or one per frequency, e.g. a constant-r.m.s. sweep's a_peak / omega^2)."""
+    scalar or one per frequency, e.g. a constant-r.m.s. sweep's a_peak / omega^2).
+    """
     f = np.atleast_1d(np.asarray(frequency_hz, dtype=float))
     y0 = np.broadcast_to(np.asarray(amplitude_m, dtype=float), f.shape).astype(float)
     if np.any(f <= 0) or np.any(y0 < 0):
@@ -144,7 +145,8 @@ def sine_peak(
     """(f_peak [Hz], peak TR) of the harmonic-balance cushion response in [f_low, f_high]
     under a constant displacement amplitude, or a constant-r.m.s. acceleration sweep
     (`rms_mps2`, the Table 2 rig protocol). One solve on a log grid, then a parabola
-    through the three points at the maximum (in log f)."""
+    through the three points at the maximum (in log f).
+    """
     if (amplitude_m is None) == (rms_mps2 is None):
         raise ValueError("give exactly one of amplitude_m and rms_mps2")
     f = np.geomspace(f_low, f_high, points)
@@ -200,7 +202,8 @@ class RandomResponse:
 
     def seat_value(self, weighting) -> float:
         """SEAT (ISO 10326-1) from spectra: sqrt(int G |H|^2 W^2 / int G W^2), with the
-        frequency weighting's magnitude |W(f)| on this grid (e.g. Wk from seat_analysis)."""
+        frequency weighting's magnitude |W(f)| on this grid (e.g. Wk from seat_analysis).
+        """
         w2 = np.abs(np.asarray(weighting, dtype=float)) ** 2
         g = self.floor_psd * w2
         num = np.trapezoid(np.abs(self.cushion) ** 2 * g, self.frequency_hz)
@@ -299,7 +302,8 @@ def _damped_iteration(equations, x0, iterations: int = 400):
 def floor_psd_of_record(acceleration, fs: float, frequency_hz, segment_s: float = 20.0):
     """One-sided PSD [(m/s^2)^2/Hz] of a recorded floor acceleration (mean removed; Welch,
     Hann segments of `segment_s`), interpolated onto `frequency_hz`: the input of
-    `random_response` for "this vehicle's floor" (a bag's floor/imu, gravity removed)."""
+    `random_response` for "this vehicle's floor" (a bag's floor/imu, gravity removed).
+    """
     import scipy.signal
 
     x = np.asarray(acceleration, dtype=float)
@@ -328,7 +332,8 @@ def modes(p: SeatParams, slider: tuple[float, float] | None = None) -> list[Mode
     """The seat's oscillatory modes, lowest first (overdamped ones have no frequency: see
     `subsystem_damping_ratios`). Linear friction modes: exact. `coulomb`: without friction,
     or with the linearised slider `slider` = (spring, damper) in series, e.g.
-    (RandomResponse.bristle_stiffness, RandomResponse.slider_damping)."""
+    (RandomResponse.bristle_stiffness, RandomResponse.slider_damping).
+    """
     ks, cs, _ = _linear_parts(p)
     m1, m2, K2, C2 = p.frame_mass, p.load_mass, p.K2, p.C2
     kb, cb = slider if slider is not None else (0.0, math.inf)
@@ -350,7 +355,8 @@ def modes(p: SeatParams, slider: tuple[float, float] | None = None) -> list[Mode
 def subsystem_damping_ratios(p: SeatParams, slider_damping: float = 0.0) -> dict[str, float]:
     """Damping ratios of the two subsystems, each on its own: the suspension carrying the
     whole load on a rigid cushion, c / (2 sqrt(k_s (m1 + m2))) with the slider's equivalent
-    damping added, and the cushion under the load, C2 / (2 sqrt(K2 m2))."""
+    damping added, and the cushion under the load, C2 / (2 sqrt(K2 m2)).
+    """
     ks, cs, _ = _linear_parts(p)
     c = cs + (0.0 if math.isinf(slider_damping) else slider_damping)
     return {

@@ -65,7 +65,8 @@ def friction_force(p: SeatParams) -> float:
 def two_mass_response(p: SeatParams, s, zs):
     """(H_frame, H_cushion): frame and cushion acceleration per floor acceleration of the
     two-mass seat whose suspension has the complex impedance `zs` (force per relative
-    displacement) at the Laplace variable `s` (Eq. M9)."""
+    displacement) at the Laplace variable `s` (Eq. M9).
+    """
     m1, m2 = p.frame_mass, p.load_mass
     zc = p.K2 + p.C2 * s
     det = (m1 * s**2 + zs + zc) * (m2 * s**2 + zc) - zc**2

@@ -99,7 +99,8 @@ _NODE_SETTINGS = (
 
 def run_settings() -> dict[str, SettingSpec]:
     """name -> SettingSpec of every run setting, generated from the excitation registry (a
-    setting with `kinds` belongs to the excitation: changing it rebuilds the source)."""
+    setting with `kinds` belongs to the excitation: changing it rebuilds the source).
+    """
     kinds = excitations.kinds()
     summaries = ", ".join(f"{k} ({excitations.kind_class(k).summary})" for k in kinds)
     selector = SettingSpec(
@@ -189,7 +190,8 @@ def build_source(settings: Mapping, fs: float) -> ExcitationSource:
 
 def sample_stamps_ns(start_ns: int, first: int, n: int, rate: float) -> np.ndarray:
     """Times [ns] of samples first .. first+n-1 of a run starting at start_ns: start + k/rate,
-    rounded to the nanosecond (exact for rates dividing 1e9, e.g. 500, 1000, 2000 Hz)."""
+    rounded to the nanosecond (exact for rates dividing 1e9, e.g. 500, 1000, 2000 Hz).
+    """
     k = np.arange(first, first + n, dtype=np.float64)
     return start_ns + np.rint(k * (_NS / rate)).astype(np.int64)
 
@@ -204,7 +206,8 @@ def all_finite(result: SimulationResult) -> bool:
 
 class RollingRms:
     """r.m.s. of floor and cushion acceleration over exactly the last `window` samples (all of
-    them before `window` have come), whatever the batch sizes: a ring of squared samples."""
+    them before `window` have come), whatever the batch sizes: a ring of squared samples.
+    """
 
     def __init__(self, window: int) -> None:
         self.window = max(1, int(window))

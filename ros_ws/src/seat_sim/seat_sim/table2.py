@@ -87,7 +87,8 @@ def peak(p: SeatParams) -> tuple[float, float]:
 
 class _Problem:
     """t = [log C1_min, u_med, u_max, h_min, v_int, v_max, log K2, zeta];
-    u, v in [0, 1] place each level between the one below and the upper bound (ordered)."""
+    u, v in [0, 1] place each level between the one below and the upper bound (ordered).
+    """
 
     def __init__(self, base: SeatParams, rows: list):
         self.base, self.rows = base, rows
@@ -168,7 +169,8 @@ def fit_table2(
     loco_starts: int = 4,
 ) -> Table2Result:
     """Fit the nine conditions (see the module docstring); `rig_duration_s=None` skips the
-    time-domain rig sweeps, `leave_one_out` adds the leave-one-condition-out refits."""
+    time-domain rig sweeps, `leave_one_out` adds the leave-one-condition-out refits.
+    """
     problem = _Problem(base, rows)
     best = problem.solve(problem.latin(starts, seed))
     c1, h, k2, zeta = problem.unpack(best.x)

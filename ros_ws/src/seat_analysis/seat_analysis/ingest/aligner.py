@@ -1,5 +1,6 @@
 """StreamAligner: floor and seat (stamp, acceleration) samples in any batching -> aligned
-uniform blocks, final and batch-invariant, never raising on data (docs/analysis.md)."""
+uniform blocks, final and batch-invariant, never raising on data (docs/analysis.md).
+"""
 
 from __future__ import annotations
 
@@ -149,7 +150,8 @@ class StreamAligner:
     def flush(self) -> list[AlignedBlock]:
         """End of record: emit everything buffered (last intervals linear, short DC window).
 
-        Later pushes continue with a new segment."""
+        Later pushes continue with a new segment.
+        """
         return self._process(final=True)
 
     @property
@@ -223,7 +225,8 @@ class StreamAligner:
 
     def _bound_silent_partner(self, streams) -> None:
         """Before detection, keep only the newest latency_s of a stream whose partner has
-        not delivered enough samples yet (memory stays bounded)."""
+        not delivered enough samples yet (memory stays bounded).
+        """
         for s in streams:
             if (
                 s.other.tb.size < self._detect_n
@@ -284,7 +287,8 @@ class StreamAligner:
 
     def _close(self, final: bool) -> None:
         """At the end of a record close both streams at their newest sample; live, close a
-        stream that lags the other by more than latency_s."""
+        stream that lags the other by more than latency_s.
+        """
         for s in (self._floor, self._seat):
             if not s.tb.size:
                 continue
@@ -319,7 +323,8 @@ class StreamAligner:
 
     def _emit_until(self, n_dec: int, blocks: list) -> None:
         """Interpolate both streams at the grid indices n_next..n_dec-1 where both have a
-        segment; feed them to the segment writer; trim the buffers."""
+        segment; feed them to the segment writer; trim the buffers.
+        """
         F, S, n0 = self._floor, self._seat, self._n_next
         relF, relS = F.tb - self._anchor, S.tb - self._anchor
         brkF, brkS = F.breaks(), S.breaks()

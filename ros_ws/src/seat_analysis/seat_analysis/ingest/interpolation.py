@@ -1,5 +1,6 @@
 """Local cubic Lagrange interpolation on the real (jittered, non-uniform) stamps of a stream,
-linear at segment edges, exact where a grid time meets a stamp."""
+linear at segment edges, exact where a grid time meets a stamp.
+"""
 
 from __future__ import annotations
 

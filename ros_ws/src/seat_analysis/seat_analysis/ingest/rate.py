@@ -1,5 +1,6 @@
 """The sample rate of a stream from its header stamps: robust median period, snapped to a
-round rate (docs/analysis.md, Ingestion)."""
+round rate (docs/analysis.md, Ingestion).
+"""
 
 from __future__ import annotations
 
@@ -30,7 +31,8 @@ def snap_rate(rate_hz: float, rel_tol: float = SNAP_REL_TOL) -> float:
 
 def estimate_rate(stamps_s: Any) -> float:
     """Robust sample rate [Hz] of increasing stamps: median period, refined by the mean of the
-    differences within 0.5..1.5 x median (drops and gaps excluded). NaN if undeterminable."""
+    differences within 0.5..1.5 x median (drops and gaps excluded). NaN if undeterminable.
+    """
     t = np.asarray(stamps_s, dtype=float).ravel()
     d = np.diff(t[np.isfinite(t)])
     d = d[d > 0]

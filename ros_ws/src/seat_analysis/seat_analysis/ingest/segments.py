@@ -1,5 +1,6 @@
 """Aligned output: continuous segments of the grid, gravity/DC removed with one filter on both
-streams and restarted per segment, emitted as AlignedBlocks (docs/analysis.md, Ingestion)."""
+streams and restarted per segment, emitted as AlignedBlocks (docs/analysis.md, Ingestion).
+"""
 
 from __future__ import annotations
 
@@ -35,7 +36,7 @@ class AlignedBlock:
 
 
 class _Segment:
-    __slots__ = ("key", "last_n", "new", "ready", "pend", "pend_count", "zi", "csum", "count")
+    __slots__ = ("count", "csum", "key", "last_n", "new", "pend", "pend_count", "ready", "zi")
 
     def __init__(self, key):
         self.key = key
@@ -52,7 +53,8 @@ class _Segment:
 class SegmentWriter:
     """Turns aligned grid ranges into blocks: one segment per continuous run of grid indices
     of one pair of stream segments; DC removal started at the mean of its first ``init_s``
-    (held back until complete); counts samples, interpolated samples, segments and gaps."""
+    (held back until complete); counts samples, interpolated samples, segments and gaps.
+    """
 
     def __init__(self, mode: str, cutoff_hz: float, order: int, init_s: float) -> None:
         self.mode, self.cutoff_hz, self.order, self.init_s = mode, cutoff_hz, order, init_s
@@ -139,7 +141,8 @@ class SegmentWriter:
     @staticmethod
     def _minus_mean(seg: _Segment, idx: int, x, window):
         """x minus the running mean since the segment start (the first window's mean within
-        the window)."""
+        the window).
+        """
         cs = np.cumsum(np.concatenate(([seg.csum[idx]], x)))[1:]
         cnt = seg.count + np.arange(1, x.size + 1, dtype=float)
         y = x - cs / cnt

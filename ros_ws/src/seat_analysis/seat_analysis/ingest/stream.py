@@ -1,5 +1,6 @@
 """One input stream of the aligner: intake with rejection counts, the stamp buffer, and its
-resampling onto the output grid (docs/analysis.md, Ingestion)."""
+resampling onto the output grid (docs/analysis.md, Ingestion).
+"""
 
 from __future__ import annotations
 
@@ -24,37 +25,37 @@ class Stream:
     """Per-stream intake state, buffer and resampling configuration."""
 
     __slots__ = (
-        "name",
-        "other",
-        "pt",
-        "pv",
-        "chunks",
-        "last",
-        "max_seen",
-        "tail",
-        "tb",
-        "vb",
-        "head_is_start",
-        "seg_base",
-        "forced",
-        "closed_until",
-        "rate",
-        "period",
-        "max_gap",
-        "gap_thresh",
-        "tol",
-        "k",
-        "h",
         "D",
         "Ds",
+        "chunks",
+        "closed_until",
+        "forced",
         "fw",
-        "n_received",
-        "n_nan",
-        "n_ooo",
+        "gap_thresh",
+        "h",
+        "head_is_start",
+        "k",
+        "last",
+        "max_gap",
+        "max_seen",
         "n_dup",
         "n_future",
-        "n_late",
         "n_gaps",
+        "n_late",
+        "n_nan",
+        "n_ooo",
+        "n_received",
+        "name",
+        "other",
+        "period",
+        "pt",
+        "pv",
+        "rate",
+        "seg_base",
+        "tail",
+        "tb",
+        "tol",
+        "vb",
     )
 
     def __init__(self, name: str):
@@ -97,7 +98,8 @@ class Stream:
     # ------------------------------------------------------------------ intake
     def accept(self, t: np.ndarray, v: np.ndarray, max_future: float | None) -> None:
         """Queue the acceptable samples of 1-D arrays of equal length, counting the others
-        per reason, in arrival order."""
+        per reason, in arrival order.
+        """
         n = t.size
         self.n_received += n
         cand = (np.abs(t) <= MAX_ABS_STAMP_S) & (np.abs(v) <= MAX_ABS_VALUE)  # NaN fails too
@@ -133,7 +135,8 @@ class Stream:
 
     def merge(self, aligning: bool) -> None:
         """Move the queued samples into the buffer; once aligning, count gaps and reject
-        samples for an interval already given up on (``rejected_late``)."""
+        samples for an interval already given up on (``rejected_late``).
+        """
         self._pending_to_chunk()
         if not self.chunks:
             return
@@ -161,7 +164,8 @@ class Stream:
     # ------------------------------------------------------------------ resampling
     def configure(self, fs: float, max_gap_s: float | None, stamp_magnitude: float) -> None:
         """Gap thresholds, stamp tolerance and, for a stream faster than the output rate fs,
-        the anti-alias FIR (Kaiser, 80 dB, cutoff 0.45 fs) and its decimation factor."""
+        the anti-alias FIR (Kaiser, 80 dB, cutoff 0.45 fs) and its decimation factor.
+        """
         self.period = 1.0 / self.rate
         self.max_gap = max_gap_s if max_gap_s is not None else _DEFAULT_GAP_PERIODS * self.period
         self.gap_thresh = _GAP_PERIODS * self.period
@@ -184,7 +188,8 @@ class Stream:
 
     def values(self, rel, brk, n1: int, n2: int, fs: float):
         """Values at the grid indices n1..n2-1 (times relative to the anchor in ``rel``) and
-        a drop-gap flag each: interpolated, or interpolated at k fs, FIR-filtered, decimated."""
+        a drop-gap flag each: interpolated, or interpolated at k fs, FIR-filtered, decimated.
+        """
         tau = np.arange(n1, n2) / fs
         if self.k == 1:
             return interpolate(rel, self.vb, brk, tau, self.tol, self.gap_thresh)

@@ -1,7 +1,8 @@
 """The analysis' metrics: a registry (a metric is one function plus one declaration, see
 :func:`metric`) and the built-in ones, ISO 2631-1 clause 6 per stream and SEAT. A new metric
 is one new module of this package (found and imported here) or any module imported before
-the analysis runs."""
+the analysis runs.
+"""
 
 from __future__ import annotations
 
@@ -37,12 +38,12 @@ __all__ = [
     "Metric",
     "StreamMetrics",
     "diagnostic_values",
+    "fill_pairs",
     "get",
     "metric",
     "metrics",
     "of_stream",
     "pair_metrics",
-    "fill_pairs",
     "place_in_json",
     "register",
     "settings",

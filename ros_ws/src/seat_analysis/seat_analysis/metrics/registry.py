@@ -1,5 +1,6 @@
 """The metric registry: a metric is one function plus one declaration, and reaches the
-AnalysisResult, the analyze_bag JSON and summary, and the analyzer's /diagnostics from here."""
+AnalysisResult, the analyze_bag JSON and summary, and the analyzer's /diagnostics from here.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,6 @@
 """Metric values: computed from the weighted streams and the result, and laid out for the
-analyze_bag JSON, the /diagnostics KeyValues and the analyze_bag summary."""
+analyze_bag JSON, the /diagnostics KeyValues and the analyze_bag summary.
+"""
 
 from __future__ import annotations
 
@@ -42,7 +43,8 @@ def stream_values(stream: str, weighted, settings: Mapping) -> StreamMetrics:
 
 def fill_pairs(result, settings: Mapping) -> None:
     """The pair metrics into ``result.metrics``, in registration order (a pair metric sees
-    the stream metrics, the transmissibility and the pair metrics registered before it)."""
+    the stream metrics, the transmissibility and the pair metrics registered before it).
+    """
     result.metrics = {}
     for m in pair_metrics():
         result.metrics[m.name] = m.compute(result, settings)
@@ -61,7 +63,8 @@ def _entries(result):
 
 def place_in_json(doc: dict, result) -> dict:
     """Every metric value at its JSON key in `doc` (NaN as null); returns doc. ValueError
-    if a key is one of doc's own."""
+    if a key is one of doc's own.
+    """
     own = set(doc)
     for m, stream, value in _entries(result):
         *parents, leaf = m.path(stream)

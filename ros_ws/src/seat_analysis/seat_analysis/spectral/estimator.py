@@ -1,5 +1,6 @@
 """The one transmissibility estimator (H1, H2, coherence) behind the analyzer node and
-analyze_bag: Welch and whole-record spectra kept side by side, "auto" picks per record."""
+analyze_bag: Welch and whole-record spectra kept side by side, "auto" picks per record.
+"""
 
 from __future__ import annotations
 
@@ -155,12 +156,14 @@ class TransmissibilityEstimator:
 
     def set_resolution(self, resolution_hz: float) -> None:
         """Change the bin spacing [Hz]; restarts averaging cleanly (like ``reset()``).
-        On a bad value nothing changes."""
+        On a bad value nothing changes.
+        """
         self._configure(resolution_hz)  # validates everything before changing anything
 
     def set_excitation_hint(self, hint: str | None) -> None:
         """Tell "auto" what the input is: "sweep" (use the whole-record estimate), "random"
-        or "sine" (use Welch), or None (let the detector decide). Averages are kept."""
+        or "sine" (use Welch), or None (let the detector decide). Averages are kept.
+        """
         if hint is not None:
             _choice("hint", hint, EXCITATION_HINTS)
         self._hint = hint
@@ -187,7 +190,8 @@ class TransmissibilityEstimator:
     def break_continuity(self) -> None:
         """A gap in the input: drop the partially filled Welch segment (and detector frame),
         keep the averages. The whole-record DTFT simply continues (the samples around the gap
-        are joined; for a linear system that costs only the transient at the join)."""
+        are joined; for a linear system that costs only the transient at the join).
+        """
         self._welch.discard_partial()
         self._detector.discard_partial()
         self._breaks += 1
@@ -240,7 +244,7 @@ class TransmissibilityEstimator:
 
     @property
     def excitation_source(self) -> str:
-        """ "hint", "detector" (the detector has seen enough frames) or "none"."""
+        """One of "hint", "detector" (the detector has seen enough frames) or "none"."""
         if self._hint is not None:
             return "hint"
         return "detector" if self._detector.kind != "unknown" else "none"
@@ -279,7 +283,8 @@ class TransmissibilityEstimator:
     def result(self, method: str | None = None) -> Spectrum:
         """The current estimate; ``method`` overrides the active one ("welch" is always
         available, "whole_record" unless the estimator was built with method="welch").
-        Before any complete Welch segment (or sample) the arrays are NaN, n_segments 0."""
+        Before any complete Welch segment (or sample) the arrays are NaN, n_segments 0.
+        """
         m = (
             self.active_method
             if method is None
@@ -308,7 +313,8 @@ class TransmissibilityEstimator:
 
 def estimate_transmissibility(x, y, fs: float, **kwargs) -> Spectrum:
     """One-shot estimate over whole records (``TransmissibilityEstimator(fs, **kwargs)``,
-    one ``update``, ``result``); for offline use."""
+    one ``update``, ``result``); for offline use.
+    """
     est = TransmissibilityEstimator(fs, **kwargs)
     est.update(x, y)
     return est.result()

@@ -1,5 +1,6 @@
 """Resonance frequency and peak transmissibility (sub-bin, single-mode rational fit) and |H1|
-at report frequencies (docs/analysis.md, Resonance and peak)."""
+at report frequencies (docs/analysis.md, Resonance and peak).
+"""
 
 from __future__ import annotations
 
@@ -41,7 +42,8 @@ def _rational_peak(f, mag, w, fc):
     """Fit |H|^2 ~ (a0 + a1 u)/(1 + b1 u + b2 u^2), u = (f/fc)^2 (exact for a single-mass
     base-excited system) by weighted least squares on |H| (linearised start,
     then Gauss-Newton via scipy.optimize.least_squares); return (f_peak, peak) of the fit
-    or None if the fit has no interior maximum with a positive denominator."""
+    or None if the fit has no interior maximum with a positive denominator.
+    """
     u = (f / fc) ** 2
     g = mag**2
     A = np.column_stack([np.ones_like(u), u, -g * u, -g * u * u]) * (w / g)[:, None]
@@ -167,7 +169,8 @@ class TransmissibilityPoints(NamedTuple):
 def transmissibility_at(spectrum: Spectrum, frequencies_hz) -> TransmissibilityPoints:
     """|H1|, phase (unwrapped, then linear interpolation) and coherence at ``frequencies_hz``
     [Hz], linearly interpolated between bins (error ~ df^2 |H''| / 8, < 1e-3 at 0.05 Hz for
-    seats), for a Table-1 style report. Frequencies must lie inside the spectrum's grid."""
+    seats), for a Table-1 style report. Frequencies must lie inside the spectrum's grid.
+    """
     if not isinstance(spectrum, Spectrum):
         raise ValueError("transmissibility_at needs a Spectrum")
     q = np.atleast_1d(np.asarray(frequencies_hz, dtype=float))

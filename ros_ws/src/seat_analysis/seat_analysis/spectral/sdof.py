@@ -1,5 +1,6 @@
 """The single-mass base-excitation transmissibility: its exact peak, and the equivalent
-damping ratio of a measured |H1| fitted to it (docs/analysis.md, Damping)."""
+damping ratio of a measured |H1| fitted to it (docs/analysis.md, Damping).
+"""
 
 from __future__ import annotations
 
@@ -35,7 +36,8 @@ def sdof_transmissibility(frequency_hz, natural_frequency_hz: float, zeta: float
 def sdof_peak(zeta: float) -> tuple[float, float]:
     """Exact (r_peak = f_peak / f_n, peak) of the base-excitation transmissibility:
     r^2 = (sqrt(1 + 8 zeta^2) - 1) / (4 zeta^2); the peak is about sqrt(1 + 4 zeta^2)/(2 zeta)
-    for light damping."""
+    for light damping.
+    """
     z = _positive("zeta", zeta)
     r = math.sqrt((math.sqrt(1.0 + 8.0 * z * z) - 1.0) / (4.0 * z * z))
     return r, float(sdof_transmissibility(r, 1.0, z))
@@ -55,7 +57,8 @@ def fit_sdof(
     """Least-squares fit of f_n [Hz] and zeta of the exact SDOF base-excitation
     transmissibility to |H1| over ``fit_range`` x f_peak (relative residuals, coherence
     weights, bins below ``min_coherence`` left out). Right for heavy damping, unlike the
-    half-power method. NaN fields when there is no usable peak."""
+    half-power method. NaN fields when there is no usable peak.
+    """
     f, mag, w = f_mag(spectrum_or_f_mag)
     r0, r1 = check_band(fit_range)
     mc = _real("min_coherence", min_coherence)

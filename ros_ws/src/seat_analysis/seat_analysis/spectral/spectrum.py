@@ -1,5 +1,6 @@
 """A transmissibility estimate on a frequency grid (H1, H2, coherence from Gxx, Gyy, Gxy), and
-the argument checks the spectral modules share."""
+the argument checks the spectral modules share.
+"""
 
 from __future__ import annotations
 
@@ -40,7 +41,8 @@ def as_block(name: str, value) -> np.ndarray:
 
 def spectra_to_h(gxx, gyy, gxy):
     """H1, H2, coherence from one-sided spectra; bins without input (or output) power,
-    and NaN spectra (no data yet), give NaN."""
+    and NaN spectra (no data yet), give NaN.
+    """
     gxx = np.asarray(gxx, dtype=float)
     gyy = np.asarray(gyy, dtype=float)
     gxy = np.asarray(gxy, dtype=complex)
@@ -135,7 +137,8 @@ class Spectrum:
 
     def low_coherence_mask(self, threshold: float = 0.8) -> np.ndarray:
         """True where coherence < threshold or undefined: such bins are FLAGGED (unreliable,
-        e.g. output noise or no input power there), they are still present in the arrays."""
+        e.g. output noise or no input power there), they are still present in the arrays.
+        """
         t = _real("threshold", threshold)
         if not 0.0 <= t <= 1.0:
             raise ValueError(f"threshold must be in [0, 1], got {threshold!r}")
@@ -143,7 +146,8 @@ class Spectrum:
 
     def rows(self) -> np.ndarray:
         """(4, K) array with rows frequency_hz, magnitude, phase_rad, coherence: the layout of
-        the ``transmissibility`` Float64MultiArray (INTERFACES.md)."""
+        the ``transmissibility`` Float64MultiArray (INTERFACES.md).
+        """
         return np.vstack([self.frequency_hz, self.magnitude, self.phase_rad, self.coherence])
 
 

@@ -1,5 +1,6 @@
 """Is the input a sweep? A detector on 1 s frames, and the hint from an excitation-frequency
-track (docs/analysis.md, Sweep detection)."""
+track (docs/analysis.md, Sweep detection).
+"""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from seat_common.validation import positive_number as _positive
 
 
 class SweepDetector:
-    """Is the input a sweep? (docs/analysis.md, Sweep detection)
+    """Tell whether the input is a sweep (docs/analysis.md, Sweep detection).
 
     1 s frames of the input, detrended, Hann window, zero-padded 8x. A frame is tonal when
     >= 80 % of its power lies within +-2.5 frame bins of the peak; its peak frequency is
@@ -148,7 +149,8 @@ class SweepDetector:
 def classify_frequency_track(frequency_hz, tolerance_hz: float = 0.01) -> str | None:
     """Excitation hint from instantaneous-frequency samples [Hz] (the simulator's
     ``excitation/frequency`` topic): all NaN -> "random"; finite and spanning more than
-    ``tolerance_hz`` -> "sweep"; finite and constant -> "sine"; nothing -> None."""
+    ``tolerance_hz`` -> "sweep"; finite and constant -> "sine"; nothing -> None.
+    """
     f = np.asarray(frequency_hz, dtype=float).ravel()
     if f.size == 0:
         return None

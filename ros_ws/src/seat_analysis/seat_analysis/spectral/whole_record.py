@@ -1,5 +1,6 @@
 """The whole record's DTFT on a fine grid, chunk by chunk, band-averaged to the output bins:
-the estimate for sweeps (docs/analysis.md, Whole-record spectra)."""
+the estimate for sweeps (docs/analysis.md, Whole-record spectra).
+"""
 
 from __future__ import annotations
 
@@ -131,7 +132,8 @@ class WholeRecordSpectra:
 
     def _band(self, p):
         """Weighted mean of fine bins kM - h .. kM + h for each output bin k (conjugate
-        mirror below 0 and above L/2: the record is real)."""
+        mirror below 0 and above L/2: the record is real).
+        """
         h = self.half if self.M % 2 == 0 else (self.M - 1) // 2
         K, M = self.n_bins, self.M
         hi_needed = (K - 1) * M + h

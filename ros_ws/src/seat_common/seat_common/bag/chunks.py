@@ -28,7 +28,8 @@ ENTRY = np.dtype([("log_time", "<u8"), ("offset", "<u8")])
 @dataclass
 class MessageTable:
     """The messages of a chunk in file order: channel id, log time, and where each message's
-    data lies in the decompressed chunk."""
+    data lies in the decompressed chunk.
+    """
 
     channel: np.ndarray  # uint16
     log_time: np.ndarray  # int64 ns
@@ -79,7 +80,8 @@ def _gaps_hold_no_messages(data: bytes, ends: np.ndarray, starts: np.ndarray) ->
 def message_table(data: bytes, index_records: bytes, chunk_index) -> MessageTable | None:
     """The messages of the decompressed chunk ``data`` as its message index lists them
     (``chunk_index``: mcap's ChunkIndex), or None if the index does not describe the chunk
-    exactly."""
+    exactly.
+    """
     found = _index_entries(
         index_records,
         chunk_index.message_index_offsets,

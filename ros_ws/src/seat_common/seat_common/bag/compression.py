@@ -14,7 +14,8 @@ def compress_message(data: bytes | memoryview) -> bytes:
 
 def compress_file(path: Path) -> None:
     """A finished storage file -> ``path.zstd``, the original removed (compression_mode:
-    file)."""
+    file).
+    """
     import zstandard
 
     target = path.with_name(path.name + ".zstd")

@@ -18,7 +18,8 @@ def copy_bag(
 ) -> dict[str, int]:
     """Re-write a bag (any storage the reader takes) into a new bag with the same topics,
     definitions, offered QoS, record times and custom data; returns the per-topic counts.
-    ``dst`` may not overwrite ``src``; nothing is left at ``dst`` on failure."""
+    ``dst`` may not overwrite ``src``; nothing is left at ``dst`` on failure.
+    """
     from ..cli import check_inputs_kept
     from .errors import BagError
     from .metadata import read_metadata

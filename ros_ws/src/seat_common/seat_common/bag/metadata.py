@@ -167,7 +167,8 @@ def _topic(entry: Mapping) -> TopicInfo:
 
 def parse_metadata(doc: Any) -> BagInfo:
     """The ``rosbag2_bagfile_information`` of a loaded metadata.yaml (KeyError, TypeError or
-    ValueError when it is not one)."""
+    ValueError when it is not one).
+    """
     info = doc["rosbag2_bagfile_information"]
     version = int(info["version"])
     if version > METADATA_VERSION:

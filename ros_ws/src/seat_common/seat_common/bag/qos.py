@@ -1,5 +1,6 @@
 """The one QoS model of the bag layer: `QosSpec`, the offered_qos_profiles text rosbag2
-stores (metadata v9, Jazzy), presets, and rosbag2's recording and playback rules."""
+stores (metadata v9, Jazzy), presets, and rosbag2's recording and playback rules.
+"""
 
 from __future__ import annotations
 
@@ -106,7 +107,8 @@ class QosSpec:
 
 def offered_qos_yaml(profiles: Sequence[QosSpec]) -> str:
     """offered_qos_profiles as rosbag2 writes it into MCAP channels and db3 topics: a YAML
-    list of mappings ('' for none)."""
+    list of mappings ('' for none).
+    """
     lines: list[str] = []
     for p in profiles:
         for i, key in enumerate(KEYS):
@@ -172,7 +174,8 @@ def _duration(key: str, value: Any, strict: bool) -> tuple[int, int]:
 def qos_from_mapping(item: Any, strict: bool = True) -> QosSpec:
     """One profile mapping (metadata v9 names or v8 integers) -> QosSpec. ``strict``: every
     key present and valid (ValueError); else what is missing or unknown reads as unknown /
-    infinite, as rosbag2 reads it."""
+    infinite, as rosbag2 reads it.
+    """
     if not isinstance(item, Mapping):
         raise ValueError(f"a QoS profile must be a mapping, got {item!r}")
     if strict and (missing := [k for k in KEYS if k not in item]):
@@ -199,7 +202,8 @@ def qos_from_mapping(item: Any, strict: bool = True) -> QosSpec:
 
 def parse_offered_qos(profiles: str | Sequence[Any] | None, strict: bool = False) -> list[QosSpec]:
     """offered_qos_profiles (YAML text, or the list metadata v9 holds) -> QosSpec list;
-    '' or None -> []. ValueError with the reason."""
+    '' or None -> []. ValueError with the reason.
+    """
     if profiles is None or (isinstance(profiles, str) and not profiles.strip()):
         return []
     items: Any = profiles
@@ -219,7 +223,8 @@ def parse_offered_qos(profiles: str | Sequence[Any] | None, strict: bool = False
 
 def resolve_qos(qos: str | QosSpec | Sequence[QosSpec]) -> list[QosSpec]:
     """What a writer is given as a topic's offered QoS: a preset name, offered_qos_profiles
-    YAML, one QosSpec or a list of them (possibly empty). ValueError if none of these."""
+    YAML, one QosSpec or a list of them (possibly empty). ValueError if none of these.
+    """
     if isinstance(qos, QosSpec):
         return [qos]
     if isinstance(qos, str):
@@ -241,7 +246,8 @@ def resolve_qos(qos: str | QosSpec | Sequence[QosSpec]) -> list[QosSpec]:
 def subscription_qos(offers: Sequence[QosSpec], depth: int = 1000) -> QosSpec:
     """What a recorder requests so it matches every offer (rosbag2's adaptation): reliable
     only if every publisher is reliable (else best effort), transient local only if every
-    publisher is transient local (else volatile); keep last ``depth``."""
+    publisher is transient local (else volatile); keep last ``depth``.
+    """
     reliable = all(o.reliability == "reliable" for o in offers)
     transient = bool(offers) and all(o.durability == "transient_local" for o in offers)
     return QosSpec(
@@ -253,7 +259,7 @@ def subscription_qos(offers: Sequence[QosSpec], depth: int = 1000) -> QosSpec:
 
 
 def qos_compatible(request: QosSpec, offer: QosSpec) -> bool:
-    """Does a subscription with ``request`` receive from a publisher with ``offer``?"""
+    """True when a subscription with ``request`` receives from a publisher with ``offer``."""
     if request.reliability == "reliable" and offer.reliability == "best_effort":
         return False
     return not (request.durability == "transient_local" and offer.durability == "volatile")
@@ -264,7 +270,8 @@ def playback_qos(offers: Sequence[QosSpec], default_depth: int = 100) -> QosSpec
     unless a recorded publisher was best effort, transient local if every recorded publisher
     was; keep last the largest recorded depth (``default_depth`` for volatile topics when the
     depth is unknown - the graph reports 0 -, 1 for transient local ones); deadline, lifespan
-    and liveliness as recorded when all publishers agree."""
+    and liveliness as recorded when all publishers agree.
+    """
     if not offers:
         return QosSpec(depth=default_depth)
     reliable = all(o.reliability != "best_effort" for o in offers)

@@ -27,7 +27,8 @@ from .storage import McapStorage, RosbagsStorage, Storage
 @dataclass
 class AccelSeries:
     """One acceleration axis of a topic, as recorded (gravity/DC NOT removed: REP 145 sensors
-    at rest read +9.81 m/s^2 on z; every consumer removes it itself)."""
+    at rest read +9.81 m/s^2 on z; every consumer removes it itself).
+    """
 
     topic: str
     msgtype: str
@@ -46,7 +47,8 @@ class AccelSeries:
 class _Collector:
     """One topic's values in the reader's order: per storage file sorted by record time
     (stable), files one after another. Fed message by message (``add``) or a chunk's
-    messages at once (``add_block``)."""
+    messages at once (``add_block``).
+    """
 
     columns: tuple[str, ...] = ()
 
@@ -105,7 +107,8 @@ class _Collector:
 
     def check_complete(self) -> None:
         """rosbags skips a damaged chunk of an unchecked MCAP silently; compare with the
-        count the bag's metadata (or summary) recorded."""
+        count the bag's metadata (or summary) recorded.
+        """
         n = sum(f["log"].size for f in self.files)
         if self.expected and n != self.expected:
             raise BagError(
@@ -302,7 +305,8 @@ class BagReader:
         stop_ns: int | None = None,
     ) -> Iterator[tuple[str, str, int, bytes]]:
         """Yield (topic, msgtype, timestamp_ns, rawdata): per storage file in record-time
-        order, files in order. ``topics`` None means all; unknown topics raise BagError."""
+        order, files in order. ``topics`` None means all; unknown topics raise BagError.
+        """
         storage = self._open()
         names = sorted(self._topics) if topics is None else [self._topic(t).name for t in topics]
         types = {n: self._topics[n].msgtype for n in names}
@@ -328,7 +332,8 @@ class BagReader:
     ) -> dict[str, Any]:
         """Several topics in one pass over the bag: topic -> AccelSeries (as
         `read_acceleration`) or (record time [s], data) (as `read_float64`). Unknown topics
-        and wrong types raise BagError before reading."""
+        and wrong types raise BagError before reading.
+        """
         if axis not in AXIS_OFFSET:
             raise ValueError(f"axis must be 'x', 'y' or 'z', got {axis!r}")
         storage = self._open()
@@ -347,7 +352,8 @@ class BagReader:
 
     def verify(self) -> dict[str, int]:
         """Read every message once (chunk CRCs, decompression) and compare each topic's count
-        with the metadata's; BagError if the bag is corrupt. Returns the counts."""
+        with the metadata's; BagError if the bag is corrupt. Returns the counts.
+        """
         counts = self._open().verify()
         for topic, expected in self._counts.items():
             if expected and counts.get(topic, 0) != expected:
@@ -397,7 +403,8 @@ def iter_messages(
     path: str | Path, topics: Iterable[str] | None = None
 ) -> Iterator[tuple[str, str, int, bytes]]:
     """Yield (topic, msgtype, timestamp_ns, rawdata) as :meth:`BagReader.messages`. The bag is
-    opened (and topics checked) at the call; it is closed when the iterator ends."""
+    opened (and topics checked) at the call; it is closed when the iterator ends.
+    """
     bag = open_bag(path)
     try:
         inner = bag.messages(topics)

@@ -113,7 +113,8 @@ def _doubles(rows: np.ndarray, at: int, values: np.ndarray) -> None:
 
 def _blocks(template: bytes, stamps: np.ndarray, fill) -> Iterator[tuple[int, bytes]]:
     """(stamp, record) for every stamp: ``template`` copied, stamped, and ``fill(rows, i)``
-    patched in for the block starting at sample i."""
+    patched in for the block starting at sample i.
+    """
     base = np.frombuffer(template, np.uint8)
     for i in range(0, stamps.size, _BLOCK):
         block = stamps[i : i + _BLOCK]
@@ -139,7 +140,8 @@ def imu_records(
     ``add_gravity`` adds +STANDARD_GRAVITY to z (a sensor at rest reports +g). Orientation is
     unknown (``orientation_covariance[0] = -1``), angular velocity zero with zero covariance,
     ``linear_acceleration_covariance`` is ``accel_noise_variance`` on the diagonal. Arguments
-    are validated eagerly; records are built lazily, a block at a time."""
+    are validated eagerly; records are built lazily, a block at a time.
+    """
     stamps = check_stamps(stamps_ns)
     n = stamps.size
     z = check_values(accel_z_mps2, n, "accel_z_mps2")
@@ -180,7 +182,8 @@ def joint_state_records(
     frame_id: str = "",
 ) -> Iterator[tuple[int, bytes]]:
     """Serialised sensor_msgs/msg/JointState records; arrays shaped (n, len(names)) or None
-    (an empty sequence)."""
+    (an empty sequence).
+    """
     stamps = check_stamps(stamps_ns)
     names = [str(x) for x in names]
     n, k = stamps.size, len(names)
@@ -222,7 +225,8 @@ class Fallback(Exception):
 def stamped_vector(raw: bytes | memoryview, msgtype: str, axis: str) -> tuple[int, int, float]:
     """(sec, nanosec, value) straight from the CDR of an Imu (linear_acceleration) or
     AccelStamped (accel.linear) message; Fallback for anything but plain CDR (little or big
-    endian) of exactly the expected size."""
+    endian) of exactly the expected size.
+    """
     before, after = LAYOUT[msgtype]
     if len(raw) < 16 or raw[0] != 0 or raw[1] > 1:
         raise Fallback
@@ -244,7 +248,8 @@ def float64_value(raw: bytes | memoryview) -> float:
 
 def frame_id(raw: bytes | memoryview) -> str:
     """header.frame_id of a message whose first field is a std_msgs/Header (plain CDR);
-    Fallback when the bytes are not what the deserialiser would accept."""
+    Fallback when the bytes are not what the deserialiser would accept.
+    """
     if len(raw) < 16 or raw[0] != 0 or raw[1] > 1:
         raise Fallback
     (slen,) = struct.unpack_from("<I" if raw[1] else ">I", raw, 12)
@@ -270,7 +275,8 @@ def accel_block(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Vectorised :func:`stamped_vector` over the little-endian messages at ``start`` (byte
     offsets into ``buf``) of ``size`` bytes: (ok, sec, nanosec, value); ok False where the
-    message must go through :func:`stamped_vector` or the deserialiser."""
+    message must go through :func:`stamped_vector` or the deserialiser.
+    """
     before, after = LAYOUT[msgtype]
     n = start.size
     ok = size >= 16

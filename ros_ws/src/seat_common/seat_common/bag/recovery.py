@@ -159,7 +159,8 @@ class _Scan:
 
 def _readable(fh, scan: _Scan):
     """mcap's records of the file up to the first unreadable one (a truncated record,
-    garbage after a crash: ``scan.complete`` False then)."""
+    garbage after a crash: ``scan.complete`` False then).
+    """
     from mcap.stream_reader import StreamReader
 
     fh.seek(0)
@@ -177,7 +178,8 @@ def _readable(fh, scan: _Scan):
 
 def _records(fh, scan: _Scan, on_chunk_data=None, on_message=None):
     """Walk the file's readable records; chunks are checked (CRC, decompression) and, if
-    intact, broken up for ``on_message`` (whose errors propagate)."""
+    intact, broken up for ``on_message`` (whose errors propagate).
+    """
     from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema, Statistics
     from mcap.stream_reader import breakup_chunk, get_chunk_data_stream
 
@@ -272,7 +274,8 @@ def _reindex_mcap_file(file: Path, bag: _Bag, result: ReindexResult) -> None:
 
 def _rewrite(file: Path, first: _Scan, bag: _Bag) -> tuple[FileStats, int, int]:
     """Write the intact part of ``file`` as a complete MCAP file in its place: (file stats,
-    messages recovered, bytes dropped at the end)."""
+    messages recovered, bytes dropped at the end).
+    """
     tmp = file.with_name(file.name + ".reindex.tmp")
     tmp.unlink(missing_ok=True)
     size = file.stat().st_size

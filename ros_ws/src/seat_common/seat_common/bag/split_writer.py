@@ -49,7 +49,8 @@ def _check_split(max_bytes: int, max_duration_ns: int, size_flag: str, duration_
 @dataclass(frozen=True)
 class SplitPolicy:
     """Start a new storage file when the open one reached ``max_bytes`` or spans
-    ``max_duration_ns`` of record time (0 = no limit)."""
+    ``max_duration_ns`` of record time (0 = no limit).
+    """
 
     max_bytes: int = 0
     max_duration_ns: int = 0
@@ -83,7 +84,7 @@ class SplitPolicy:
     def due(
         self, file_bytes: int, file_start_ns: int, timestamp_ns: int, file_messages: int
     ) -> bool:
-        """Split before writing a message with ``timestamp_ns``?"""
+        """True when the bag splits before writing a message with ``timestamp_ns``."""
         if file_messages == 0:
             return False
         if self.max_bytes and file_bytes >= self.max_bytes:
@@ -96,7 +97,8 @@ class RecordingBag(BagDirectory):
     written as they arrive, split into several storage files on request.
 
     ``clock`` (monotonic seconds) paces :meth:`flush_if_due`; tests pass a fake one. One
-    thread writes (the recorder's executor thread)."""
+    thread writes (the recorder's executor thread).
+    """
 
     overwrite_hint = "--overwrite"
 
@@ -155,7 +157,8 @@ class RecordingBag(BagDirectory):
 
     def write(self, topic: str, timestamp_ns: int, data: bytes | memoryview) -> None:
         """Write one CDR message (as received) with its record time; OSError / BagError when
-        the disk refuses."""
+        the disk refuses.
+        """
         f = self._require_open()
         ts = check_time(timestamp_ns)
         stats = self._files[-1]

@@ -208,7 +208,8 @@ def _schema_name(f: McapFileReader, channel: Any) -> str:
 
 def _typestore_of(topics: Sequence[TopicInfo], bag: Path) -> Any:
     """A typestore of the bag's own definitions (the Jazzy one if it has none), each stored
-    type hash checked, as rosbags' AnyReader builds it."""
+    type hash checked, as rosbags' AnyReader builds it.
+    """
     from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_typestore
 
     types: dict[str, Any] = {}

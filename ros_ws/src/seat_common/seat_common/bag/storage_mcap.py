@@ -30,7 +30,8 @@ METADATA_NAME = "rosbag2"  # the metadata record rosbag2 writes (key serialized_
 
 class _Sink:
     """The stream mcap's Writer writes to: each write goes straight to the OS (no buffer
-    that a SIGKILL could lose); ``on_write`` runs after every write that succeeded."""
+    that a SIGKILL could lose); ``on_write`` runs after every write that succeeded.
+    """
 
     def __init__(self, path: Path) -> None:
         self._file = open(path, "xb", buffering=0)  # noqa: SIM115 (closed by close())
@@ -61,7 +62,8 @@ class _Sink:
 
 class McapFileWriter:
     """One MCAP file of a bag. ``zstd``: chunk compression. ``added`` counts the messages
-    given, ``durable`` those in chunks already written out."""
+    given, ``durable`` those in chunks already written out.
+    """
 
     def __init__(self, path: Path, zstd: bool, chunk_bytes: int = CHUNK_BYTES) -> None:
         from mcap.writer import CompressionType, Writer
@@ -152,7 +154,8 @@ class McapFileWriter:
 class McapFileReader:
     """One MCAP file opened for reading: header, summary (schemas, channels, statistics,
     chunk indexes). BagError (one line, naming the file) for anything that is not a complete
-    MCAP file."""
+    MCAP file.
+    """
 
     def __init__(self, path: Path, bag: object) -> None:
         from mcap.reader import SeekingReader
@@ -214,7 +217,8 @@ class McapFileReader:
         self, channels: Iterable[int], start: int | None = None, stop: int | None = None
     ) -> Iterator[tuple[int, int, bytes]]:
         """(channel id, log time, data) of the channels in log-time order (ties in file
-        order). A file without chunk index must be in time order (as rosbags wants it)."""
+        order). A file without chunk index must be in time order (as rosbags wants it).
+        """
         from mcap.reader import NonSeekingReader
 
         wanted = set(channels)
@@ -247,7 +251,8 @@ class McapFileReader:
     def chunks(self, channels: Iterable[int] | None = None) -> Iterator[tuple[Any, bytes, bytes]]:
         """(chunk index, decompressed CRC-checked content, the message index records after
         the chunk) of every chunk in file order; with ``channels``, only chunks that may
-        hold one of them."""
+        hold one of them.
+        """
         from mcap.data_stream import ReadDataStream
         from mcap.records import Chunk
         from mcap.stream_reader import get_chunk_data_stream

@@ -1,5 +1,6 @@
 """One sqlite3 storage file written in rosbag2's schema (version 4, Jazzy); bags in it are read
-back with rosbags. ``flush`` commits: a killed writer keeps every committed message."""
+back with rosbags. ``flush`` commits: a killed writer keeps every committed message.
+"""
 
 from __future__ import annotations
 

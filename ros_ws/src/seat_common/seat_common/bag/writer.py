@@ -84,7 +84,8 @@ def check_time(timestamp_ns: Any) -> int:
 class BagDirectory:
     """A bag directory being written: topics added, raw CDR messages written, storage files
     opened by :meth:`_open_file` (named by :meth:`file_name`), metadata.yaml at close.
-    Not thread-safe."""
+    Not thread-safe.
+    """
 
     overwrite_hint = "overwrite"
 
@@ -126,7 +127,8 @@ class BagDirectory:
 
     def open(self):
         """Create the bag directory and its first storage file; BagError (one line) if the
-        path exists (without overwrite) or cannot be created. Nothing is left on failure."""
+        path exists (without overwrite) or cannot be created. Nothing is left on failure.
+        """
         if self._state != "new":
             raise BagError(f"bag '{self.path}' was already opened")
         p = self.path
@@ -209,7 +211,8 @@ class BagDirectory:
 
     def close(self) -> list[Path]:
         """Finish the open storage file and write metadata.yaml; returns the storage files.
-        Idempotent; BagError if the disk refuses (what is written stays: reindex)."""
+        Idempotent; BagError if the disk refuses (what is written stays: reindex).
+        """
         if self._state != "open":
             return self.files
         self._state = "closed"
@@ -249,7 +252,8 @@ class BagDirectory:
         ``qos``: a preset (``"sensor_data"``, ``"reliable"``, ``"transient_local"``), raw
         offered_qos_profiles YAML (as :meth:`BagReader.offered_qos` returns), a QosSpec or a
         list of them (the publishers' offers; may be empty). ``msgdef``/``rihs01`` are only
-        needed for types outside the Jazzy typestore."""
+        needed for types outside the Jazzy typestore.
+        """
         self._require_open()
         if not isinstance(name, str) or not name.startswith("/") or name.endswith("/"):
             raise BagError(f"topic name {name!r} must be absolute, e.g. '/seat/floor/imu'")
@@ -271,7 +275,8 @@ class BagDirectory:
 
     def set_custom_data(self, key: str, value: str) -> None:
         """A string key/value for metadata.yaml ``custom_data`` (also stored in the open
-        storage file at once, so a reindex after a crash keeps it)."""
+        storage file at once, so a reindex after a crash keeps it).
+        """
         self._require_open()
         self.custom_data[str(key)] = str(value)
         self._file.add_metadata(self._doc())
@@ -321,7 +326,8 @@ class BagDirectory:
     @property
     def durable_count(self) -> int:
         """Messages on disk: in closed files, closed chunks, committed transactions (what a
-        reindex recovers after a crash now)."""
+        reindex recovers after a crash now).
+        """
         return self._durable_before + (self._file.durable if self._file is not None else 0)
 
     @property
@@ -330,8 +336,9 @@ class BagDirectory:
 
 
 class BagWriter(BagDirectory):
-    """Write a rosbag2 bag with one storage file ``<name>.mcap|.db3``. Use as a context
-    manager::
+    """Write a rosbag2 bag with one storage file ``<name>.mcap|.db3``.
+
+    Use as a context manager::
 
         with BagWriter("out/run1", storage="mcap") as bag:
             bag.add_topic("/seat/floor/imu", IMU, qos="sensor_data")
@@ -385,7 +392,8 @@ class BagWriter(BagDirectory):
 
     def _topic_for(self, topic: str, msgtype: str | None = None, qos: Any = None) -> None:
         """Check ``topic`` was added (with ``msgtype``: add it if new, QoS sensor_data for
-        Imu, reliable otherwise)."""
+        Imu, reliable otherwise).
+        """
         t = self._topics.get(topic)
         if t is None:
             if msgtype is None:
@@ -423,7 +431,8 @@ class BagWriter(BagDirectory):
     ) -> int:
         """Write several record streams merged in timestamp order (ties keep ``streams``
         order), so the file is in time order. Every topic must be added first; each stream
-        must be in non-decreasing time."""
+        must be in non-decreasing time.
+        """
         self._require_open()
         for topic in streams:
             self._topic_for(topic)
@@ -447,7 +456,8 @@ class BagWriter(BagDirectory):
         qos: Any = None,
     ) -> int:
         """Write sensor_msgs/msg/Imu samples (see :func:`records.imu_records`); adds the
-        topic if new (default QoS ``sensor_data``). Returns the number written."""
+        topic if new (default QoS ``sensor_data``). Returns the number written.
+        """
         stream = records.imu_records(
             stamps_ns,
             accel_z_mps2,

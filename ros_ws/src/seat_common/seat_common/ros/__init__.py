@@ -1,6 +1,7 @@
 """ROS shell helpers shared by every seatvib node (the only seat_common module that imports
 rclpy): parameters declared from SettingSpec tables, integer to double coercion, the
-validate/apply parameter callbacks, diagnostics and the Jazzy main() pattern."""
+validate/apply parameter callbacks, diagnostics and the Jazzy main() pattern.
+"""
 
 from __future__ import annotations
 
@@ -51,7 +52,8 @@ def parameter_descriptor(
 
 def coerce_integer_overrides(node: Node, double_names: Iterable[str]) -> None:
     """`-p K1:=50000` arrives as an integer for a double parameter; convert it before the
-    declaration (rclpy has no public hook that early, so this edits the override table)."""
+    declaration (rclpy has no public hook that early, so this edits the override table).
+    """
     overrides = getattr(node, "_parameter_overrides", {})
     for name in set(double_names) & set(overrides):
         p = overrides[name]
@@ -71,7 +73,8 @@ def coerce_integers(parameters: list[Parameter], double_names) -> list[Parameter
 
 def declare_parameter_table(node: Node, table: dict[str, tuple]) -> set[str]:
     """Declare every (default, descriptor) of `table` on `node`, integer overrides of double
-    parameters taken as doubles first; returns the names of the double parameters."""
+    parameters taken as doubles first; returns the names of the double parameters.
+    """
     double_names = {n for n, (default, _) in table.items() if isinstance(default, float)}
     coerce_integer_overrides(node, double_names)
     for name, (default, descriptor) in table.items():
@@ -83,7 +86,8 @@ def stage_parameters(current: dict, parameters: list[Parameter], validate: Calla
     """The validate half of an on-set-parameters callback (ros2/demos style: the whole set is
     checked, nothing is applied). `parameters` over `current`, then `validate(values)`,
     which returns what the post-set callback applies or raises ValueError with the reason.
-    Returns (staged or None, SetParametersResult)."""
+    Returns (staged or None, SetParametersResult).
+    """
     values = dict(current)
     for p in parameters:
         if p.name in values:
@@ -112,7 +116,8 @@ def run_node(
     node_name: str, make_node: Callable[[], Node], args=None, executor_factory=None
 ) -> int:
     """Jazzy main(): init, build the node (a bad --ros-args value is one line and exit 1),
-    spin until Ctrl-C or external shutdown, clean up."""
+    spin until Ctrl-C or external shutdown, clean up.
+    """
     rclpy.init(args=args)
     node = None
     try:
@@ -162,7 +167,8 @@ def spec_parameter_table(specs: Mapping[str, SettingSpec]) -> dict[str, tuple]:
 
 def declare_settings(node: Node, specs: Mapping[str, SettingSpec]) -> tuple[set[str], dict]:
     """Declare every setting of `specs` as a parameter of `node` (`declare_parameter_table`);
-    (the names of the double parameters, name -> current value)."""
+    (the names of the double parameters, name -> current value).
+    """
     double_names = declare_parameter_table(node, spec_parameter_table(specs))
     return double_names, {name: node.get_parameter(name).value for name in specs}
 
@@ -174,7 +180,8 @@ def watch_parameters(
     apply: Callable[[list[Parameter]], None],
 ) -> None:
     """The parameter callbacks of a node: integers set for double parameters taken as
-    doubles, then `validate` (the whole set, nothing applied), then `apply` after the set."""
+    doubles, then `validate` (the whole set, nothing applied), then `apply` after the set.
+    """
     node.add_pre_set_parameters_callback(lambda params: coerce_integers(params, double_names))
     node.add_on_set_parameters_callback(validate)
     node.add_post_set_parameters_callback(apply)

@@ -1,5 +1,6 @@
 """Optimization problems by name (the `problem` setting). A new problem is one module here
-that defines a `Problem` subclass and decorates it with `register_problem`."""
+that defines a `Problem` subclass and decorates it with `register_problem`.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,6 @@
 """What an optimization problem declares: its outputs (objectives, then constrained
-quantities), its design space and the true model that evaluates one design."""
+quantities), its design space and the true model that evaluates one design.
+"""
 
 from __future__ import annotations
 
@@ -102,7 +103,8 @@ class Problem(ABC):
     @property
     def outputs(self) -> tuple[Quantity, ...]:
         """What the true model returns and the surrogate predicts: the objectives, then each
-        constrained quantity that is not one of them (once, however many limits it has)."""
+        constrained quantity that is not one of them (once, however many limits it has).
+        """
         out = list(self.objectives)
         for c in self.constraints:
             if c.quantity.name not in (q.name for q in out):
@@ -134,14 +136,16 @@ class Problem(ABC):
 
     def front(self, Y) -> np.ndarray:
         """Indices of the feasible, non-dominated rows of outputs Y (by the objectives),
-        sorted by the first objective."""
+        sorted by the first objective.
+        """
         Y = np.atleast_2d(np.asarray(Y, float))
         mask = self.feasible(Y) if self.constraints else None
         return non_dominated(Y[:, : self.n_obj], mask)
 
     def evaluate_batch(self, X) -> np.ndarray | None:
         """All designs at once when the true model is vectorised (cheap enough for a
-        reference front on it), else None."""
+        reference front on it), else None.
+        """
         return None
 
     @property

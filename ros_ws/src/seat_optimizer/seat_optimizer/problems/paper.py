@@ -1,10 +1,11 @@
 """The paper's problem (Section 5): minimise the peak transmissibility TR and the resonance
-frequency f of the cushion response over x = [K1, C1, K2, C2], no constraints."""
+frequency f of the cushion response over x = [K1, C1, K2, C2], no constraints.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import ClassVar
 
 import numpy as np
@@ -28,7 +29,8 @@ MAX_COULOMB_SIM_SECONDS = 2e6  # simulated sweep seconds in coulomb mode (bench:
 
 def _warm_up_worker() -> None:
     """One short sweep, so that the numba caches and the analysis code are loaded before a
-    pool worker's first design."""
+    pool worker's first design.
+    """
     from seat_analysis import analysis  # noqa: F401
 
     coulomb_objectives(SeatParams(), 0.5, 20.0, SweepSettings(100.0, 10.0, 2.0))
@@ -70,7 +72,7 @@ class PaperProblem(Problem):
     invalid_hint: ClassVar[str] = "have a resonance in the band; widen the band or the bounds"
 
     model: SeatObjectives
-    space: DesignSpace = DesignSpace()
+    space: DesignSpace = field(default_factory=DesignSpace)
 
     @classmethod
     def from_settings(cls, s: Mapping) -> PaperProblem:

@@ -46,7 +46,8 @@ def scenarios_from_lists(
     load_masses_kg: Sequence[float] = (), suspension_heights_m: Sequence[float] = ()
 ) -> tuple[Scenario, ...]:
     """Every combination of the given test masses and seat heights (an empty list keeps
-    the base value); no lists -> the single nominal scenario."""
+    the base value); no lists -> the single nominal scenario.
+    """
     masses = list(load_masses_kg) or [None]
     heights = list(suspension_heights_m) or [None]
     return tuple(Scenario(m, h) for m in masses for h in heights)
@@ -162,7 +163,8 @@ def simulate_sweep(
     sweep: SweepSettings = SweepSettings(),
 ):
     """The rig sweep through the model: (stamps [s], floor [m/s^2], cushion [m/s^2],
-    instantaneous excitation frequency [Hz])."""
+    instantaneous excitation frequency [Hz]).
+    """
     from seat_sim import excitations
 
     fs = float(sweep.rate_hz)
@@ -190,7 +192,8 @@ def coulomb_objectives(
     The sweep's floor and cushion accelerations, with their stamps and the excitation
     frequency track (what the simulator publishes), go through
     `seat_analysis.analysis.analyze_records` with the search band [f_low, f_high] and every
-    other analysis setting at its default. NaN if no resonance is found."""
+    other analysis setting at its default. NaN if no resonance is found.
+    """
     from seat_analysis import analysis
 
     t, floor, cushion, freq = simulate_sweep(p, "coulomb", f_low_hz, f_high_hz, sweep)

@@ -1,6 +1,7 @@
 """The stages of an optimization run, in order (each a function of the run's context and
 the stages before it): sample -> assess -> infill -> search -> verify -> decide ->
-hypervolume -> report."""
+hypervolume -> report.
+"""
 
 from .assess import Assessment, assess
 from .context import RunContext, RunSeeds, Tracker

@@ -1,5 +1,6 @@
 """Stage assess: the surrogate to optimise on, fitted on the samples, and its accuracy
-(repeated k-fold CV on the samples, the hold-out set), by the surrogate's `assess`."""
+(repeated k-fold CV on the samples, the hold-out set), by the surrogate's `assess`.
+"""
 
 from __future__ import annotations
 

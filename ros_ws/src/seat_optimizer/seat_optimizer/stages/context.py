@@ -1,5 +1,6 @@
 """What every stage of a run shares: settings, problem, surrogate class, random streams,
-the true-model evaluator, progress, cancel, timings and simulation counts."""
+the true-model evaluator, progress, cancel, timings and simulation counts.
+"""
 
 from __future__ import annotations
 
@@ -58,7 +59,8 @@ class Tracker:
 class RunSeeds:
     """Independent random streams spawned from the run's seed (numpy SeedSequence): LHS
     samples, hold-out LHS, CV partitions, one NSGA-II seed per run, and the surrogates'
-    streams by name ("torch", "model"; `Surrogate.seed_stream`)."""
+    streams by name ("torch", "model"; `Surrogate.seed_stream`).
+    """
 
     lhs: np.random.SeedSequence
     holdout: np.random.SeedSequence

@@ -1,5 +1,6 @@
 """Stage decide: the front of the verified designs, the decision rule's design on it, and
-the baselines it is compared with (the base seat, the best LHS sample)."""
+the baselines it is compared with (the base seat, the best LHS sample).
+"""
 
 from __future__ import annotations
 
@@ -34,7 +35,8 @@ def reduction_pct(names, before, after) -> dict:
 def choose(ctx: RunContext, verified: Verified, front: np.ndarray) -> int:
     """The selected row: the predicted front's choice, or the rule's pick among the front
     designs of the final verification (proposed by the final surrogate, so their prediction
-    errors are out-of-sample); if none of them is on the front, among the whole front."""
+    errors are out-of-sample); if none of them is on the front, among the whole front.
+    """
     if verified.chosen is not None:
         return verified.chosen
     if not len(front):

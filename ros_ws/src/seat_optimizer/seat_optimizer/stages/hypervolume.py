@@ -1,6 +1,7 @@
 """Stage hypervolume: pymoo's indicator of the verified front, normalised by the baseline
 (the reference point is the base seat), and against a reference front on the true model
-when one is computed (docs/optimizer.md)."""
+when one is computed (docs/optimizer.md).
+"""
 
 from __future__ import annotations
 

@@ -1,6 +1,7 @@
 """Stage infill: rounds of NSGA-II on the surrogate, the true model on part of its front,
 those designs added to the training set, the surrogate refitted. Every simulated proposal
-keeps the prediction of the surrogate that proposed it (the verified pool)."""
+keeps the prediction of the surrogate that proposed it (the verified pool).
+"""
 
 from __future__ import annotations
 
@@ -20,7 +21,8 @@ from .search import Proposals, search
 @dataclass
 class Pool:
     """Simulated proposals: designs X, predictions P of the surrogate that proposed them,
-    true outputs F, and where each came from ("infill 1", ..., "verification")."""
+    true outputs F, and where each came from ("infill 1", ..., "verification").
+    """
 
     X: list = field(default_factory=list)
     P: list = field(default_factory=list)
@@ -60,7 +62,8 @@ def dedupe(X_new, X_old, space: DesignSpace, tol: float = 1e-9) -> np.ndarray:
 
 def infill_pick(ctx: RunContext, model: Surrogate, prop: Proposals) -> np.ndarray:
     """Which proposals a round simulates: spread evenly along the front, or (surrogates
-    with a predictive sd) the most uncertain ones plus each objective's extreme."""
+    with a predictive sd) the most uncertain ones plus each objective's extreme.
+    """
     k = ctx.config.infill_points
     if ctx.config.infill_selection == "uncertainty" and model.has_std and k < len(prop.X):
         _, sd = model.predict(prop.X, return_std=True)

@@ -18,7 +18,8 @@ from .verify import Verified
 
 def design_rows(names, X, F, P=None) -> list[dict]:
     """One row per design: its parameters, its outputs F (and predictions P with their
-    relative errors in percent)."""
+    relative errors in percent).
+    """
     rows = []
     for i in range(len(X)):
         r = design_dict(X[i])
@@ -39,7 +40,8 @@ def surrogate_report(
     ctx: RunContext, samples: Samples, assessment: Assessment, grown: InfillResult
 ) -> dict:
     """The `surrogate` block: headline accuracy (hold-out, else CV, else the model's own
-    figures), every figure behind it, and the final (post-infill) model on the hold-out."""
+    figures), every figure behind it, and the final (post-infill) model on the hold-out.
+    """
     cfg, names = ctx.config, ctx.problem.output_names
     acc = assessment.accuracy
     final_hold = None

@@ -1,5 +1,6 @@
 """Stage sample: the baseline design, the Latin-hypercube training samples and the hold-out
-set (an independent LHS), all simulated on the true model."""
+set (an independent LHS), all simulated on the true model.
+"""
 
 from __future__ import annotations
 
@@ -13,7 +14,8 @@ from .context import RunContext
 @dataclass(frozen=True)
 class Samples:
     """x_base / F_base: the baseline design and its outputs; X, Y: the LHS samples with
-    finite outputs (the training set); X_hold, Y_hold: the usable hold-out designs."""
+    finite outputs (the training set); X_hold, Y_hold: the usable hold-out designs.
+    """
 
     x_base: np.ndarray
     F_base: np.ndarray

@@ -16,7 +16,8 @@ from .context import RunContext
 @dataclass(frozen=True)
 class Proposals:
     """X: the predicted front (sorted by the first objective); F: its predicted objectives;
-    P: its predicted outputs (objectives, then constrained quantities); seconds of NSGA-II."""
+    P: its predicted outputs (objectives, then constrained quantities); seconds of NSGA-II.
+    """
 
     X: np.ndarray
     F: np.ndarray

@@ -1,6 +1,7 @@
 """Stage verify: the true model on part of the final predicted front (spread evenly along
 it, plus the predicted front's choice when the rule decides on predictions), joined to the
-pool of designs simulated in the infill rounds."""
+pool of designs simulated in the infill rounds.
+"""
 
 from __future__ import annotations
 
@@ -18,7 +19,8 @@ from .search import Proposals
 class Verified:
     """Every verified design: X, the proposing surrogate's predictions P, the true outputs
     F, the source of each; the final verification is the rows from n_prev on (F_final);
-    chosen: the row of the predicted front's choice (decide_on predicted), else None."""
+    chosen: the row of the predicted front's choice (decide_on predicted), else None.
+    """
 
     X: np.ndarray
     P: np.ndarray

@@ -1,6 +1,7 @@
 """Surrogates by name (the `surrogate` setting). A new surrogate is one module here (or
 anywhere imported before the run) that defines a `Surrogate` subclass and decorates it with
-`register_surrogate`; its settings join the optimizer's table."""
+`register_surrogate`; its settings join the optimizer's table.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,6 @@
 """The surrogate protocol: a model of the true model's outputs that NSGA-II optimises on,
-and its accuracy assessment (repeated k-fold CV on the samples, a fresh hold-out set)."""
+and its accuracy assessment (repeated k-fold CV on the samples, a fresh hold-out set).
+"""
 
 from __future__ import annotations
 
@@ -22,7 +23,8 @@ Progress = Callable[[str, int, float], None]
 class AssessPlan:
     """How accuracy is measured: `runs` independent training runs (their own seeds), each
     with `repeats` k-fold partitions (from `rng`) into `folds`, and each run's model on all
-    samples tested on the hold-out set (X_hold, Y_hold; may be empty)."""
+    samples tested on the hold-out set (X_hold, Y_hold; may be empty).
+    """
 
     runs: int
     folds: int
@@ -70,7 +72,8 @@ class Surrogate(ABC):
     @classmethod
     def check_settings(cls, settings: Mapping, n_train_max: int, models: int) -> None:
         """Refuse absurd sizes (at most `n_train_max` training samples, `models` fits for
-        the accuracy figures); ValueError with a reason."""
+        the accuracy figures); ValueError with a reason.
+        """
         return None
 
     @classmethod
@@ -95,7 +98,8 @@ class Surrogate(ABC):
         Run s of the plan uses seeds from seed + 1000 (s + 1), so the assessment never
         changes the model. Per run, CV metrics pool the out-of-fold predictions of all
         samples of one repeat, then average over the repeats; summaries give mean and sd
-        over the runs. Returns (model, {"cv", "holdout", "final_holdout", "train"})."""
+        over the runs. Returns (model, {"cv", "holdout", "final_holdout", "train"}).
+        """
         X, Y = np.asarray(X, float), np.asarray(Y, float)
         test = kfold_masks(len(X), plan.folds, plan.repeats, plan.rng)
         total = 1 + plan.runs * (plan.repeats * plan.folds + 1)

@@ -1,6 +1,7 @@
 """The paper's GA-BP surrogate (Section 5.1, Table 3): a 4-H-2 tanh network whose weights a
 genetic algorithm initialises and backpropagation refines (torch). Many networks (CV folds,
-seeds) train as one batch. The algorithm and its operators: docs/optimizer.md."""
+seeds) train as one batch. The algorithm and its operators: docs/optimizer.md.
+"""
 
 from __future__ import annotations
 
@@ -217,7 +218,8 @@ def loss_and_gradient(
 ):
     """Per-network training MSE (M,) and its gradient (M, G) by backpropagation, written out
     for the 2-layer network (equal to torch.autograd's, tested; faster than autograd at
-    these sizes).  w (M, G), X (n, d), Y (M, n, n_out), mask (M, n)."""
+    these sizes).  w (M, G), X (n, d), Y (M, n, n_out), mask (M, n).
+    """
     n_out = Y.shape[-1]
     W1, b1, W2, b2 = unpack(w, X.shape[-1], hidden, n_out)
     H = torch.tanh(torch.einsum("nd,mdh->mnh", X, W1) + b1[:, None, :])
@@ -253,7 +255,8 @@ def backpropagate(
     ``adam``: the update of torch.optim.Adam with its defaults (betas 0.9/0.999, eps 1e-8,
     no weight decay, bias-corrected), written out elementwise (the same numbers, without
     torch.optim's slow first-use import of torch._dynamo). ``sgd``: w -= lr * grad.
-    Returns (trained genomes (M, G), loss per epoch (M, epochs + 1), entry 0 = the start)."""
+    Returns (trained genomes (M, G), loss per epoch (M, epochs + 1), entry 0 = the start).
+    """
     if settings.bp_optimizer not in ("adam", "sgd"):
         raise ValueError(f"bp_optimizer must be adam or sgd, got {settings.bp_optimizer!r}")
     w = genomes.detach().clone()
@@ -446,7 +449,8 @@ class GABPSurrogate(Surrogate):
     def assess(cls, settings, bounds, X, Y, seed, plan: AssessPlan, progress=None, cancel=None):
         """The protocol of `Surrogate.assess` with every network of the assessment trained
         in one batch: the model with `seed`, the runs' networks (per run: one per CV fold
-        and repeat, one on all samples) with seed + 1."""
+        and repeat, one on all samples) with seed + 1.
+        """
         X, Y = np.asarray(X, float), np.asarray(Y, float)
         n = len(X)
         batch = plan.runs * (plan.folds * plan.repeats + 1)

@@ -1,6 +1,7 @@
 """An exact Gaussian-process surrogate: independent GPs per output on designs scaled to
 [0, 1]^d, ARD Matern/RBF kernel, marginal-likelihood fit (L-BFGS-B with the analytic
-gradient, random restarts). Details and the kernel choice: docs/optimizer.md."""
+gradient, random restarts). Details and the kernel choice: docs/optimizer.md.
+"""
 
 from __future__ import annotations
 
@@ -29,7 +30,8 @@ def _sqdist_scaled(A, B, ls):
 
 def _kernel(d2, kernel: str):
     """Correlation k(r) for per-dimension scaled squared distances d2 (d, n, m); also the
-    factor g with dk/dlog l_d = g * d2[d]."""
+    factor g with dk/dlog l_d = g * d2[d].
+    """
     r2 = d2.sum(0)
     if kernel == "rbf":
         k = np.exp(-0.5 * r2)
@@ -64,7 +66,8 @@ class GaussianProcess:
     def _nll(self, theta, X, y, d2=None):
         """Negative log marginal likelihood and its gradient in the log-hyperparameters
         theta = [log l_1..d, log sf2, log sn2]; d2 = the unscaled per-dimension squared
-        differences (d, n, n), precomputed by fit."""
+        differences (d, n, n), precomputed by fit.
+        """
         d = X.shape[1]
         ls, sf2, sn2 = np.exp(theta[:d]), math.exp(theta[d]), math.exp(theta[d + 1])
         if d2 is None:
@@ -222,7 +225,8 @@ class GPSurrogate(Surrogate):
 
     def predict(self, X, return_std: bool = False):
         """(n, n_out) predictions in physical units; with return_std also the predictive standard
-        deviation (for the log transform: of log y, i.e. a relative uncertainty)."""
+        deviation (for the log transform: of log y, i.e. a relative uncertainty).
+        """
         U = self._unit(X)
         out = [gp.predict(U, return_std=True) for gp in self.gps]
         mu = np.column_stack([o[0] for o in out])

@@ -1,5 +1,6 @@
 """Accuracy of a surrogate per output, in the output's units: R^2 = 1 - SS_res / SS_tot
-(SS_tot about the mean of the true values being predicted), MAE, RMSE; k-fold partitions."""
+(SS_tot about the mean of the true values being predicted), MAE, RMSE; k-fold partitions.
+"""
 
 from __future__ import annotations
 
@@ -40,7 +41,8 @@ def mean_over_repeats(reps: Sequence[dict]) -> dict:
 
 def summarize_metrics(runs: Sequence[dict]) -> dict:
     """Mean and sample standard deviation (ddof 1) of per-run output metrics:
-    {"runs": n, name: {"r2", "r2_sd", "mae", "mae_sd", "rmse", "rmse_sd"}, ...}."""
+    {"runs": n, name: {"r2", "r2_sd", "mae", "mae_sd", "rmse", "rmse_sd"}, ...}.
+    """
     out: dict = {"runs": len(runs)}
     for name in runs[0] if runs else ():
         d = {}
@@ -54,7 +56,8 @@ def summarize_metrics(runs: Sequence[dict]) -> dict:
 
 def kfold_masks(n: int, folds: int, repeats: int, rng: np.random.Generator) -> np.ndarray:
     """Test-fold membership for repeated k-fold CV: (repeats, folds, n) booleans; each
-    repeat is a fresh random partition of the n samples into `folds` near-equal folds."""
+    repeat is a fresh random partition of the n samples into `folds` near-equal folds.
+    """
     if repeats <= 0:
         return np.zeros((0, folds, n), bool)
     if not 2 <= folds <= n:

@@ -1,5 +1,6 @@
 """The ADAMS ``STEP5`` and ``SWEEP`` functions with their exact x-derivatives, vectorised
-(definitions in docs/model.md, Excitations)."""
+(definitions in docs/model.md, Excitations).
+"""
 
 from __future__ import annotations
 
@@ -73,5 +74,6 @@ def adams_sweep_derivatives(x, a: float, x0: float, f0: float, x1: float, f1: fl
 
 def adams_sweep(x, a: float, x0: float, f0: float, x1: float, f1: float, dx: float):
     """The raw ADAMS ``SWEEP`` value: a constant-amplitude linear chirp f0 (at x0) -> f1 (at
-    x1), faded in by a STEP5 ramp over dx from x0 (zero before x0)."""
+    x1), faded in by a STEP5 ramp over dx from x0 (zero before x0).
+    """
     return adams_sweep_derivatives(x, a, x0, f0, x1, f1, dx)[0]

@@ -1,5 +1,6 @@
 """The base class of every excitation: a deterministic, chunkable stream of floor acceleration
-[m/s^2] at ``fs`` Hz, and the argument checks the kinds share (docs/model.md, Excitations)."""
+[m/s^2] at ``fs`` Hz, and the argument checks the kinds share (docs/model.md, Excitations).
+"""
 
 from __future__ import annotations
 
@@ -53,7 +54,8 @@ def settings_below_nyquist(settings, fs: float, *names: str) -> None:
 
 def seed(value) -> int:
     """Seed for ``numpy.random.default_rng``: an int >= 0, or None for fresh entropy that is
-    then kept, so ``reset()`` still replays the same stream."""
+    then kept, so ``reset()`` still replays the same stream.
+    """
     if value is None:
         return int(np.random.SeedSequence().entropy)
     return integer("seed", value, 0)
@@ -94,7 +96,8 @@ class Excitation(ABC):
     @classmethod
     def arguments(cls, settings: Mapping, fs: float) -> dict:
         """Constructor keyword arguments (besides fs) from run settings; ValueError with a
-        reason that names the settings, never the constructor's arguments."""
+        reason that names the settings, never the constructor's arguments.
+        """
         raise NotImplementedError(f"excitation '{cls.name}' does not read run settings")
 
     @property
@@ -124,7 +127,8 @@ class Excitation(ABC):
 
     def generate(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         """The next ``n`` samples: (acceleration [m/s^2], 0 after the end of a finite stream;
-        instantaneous frequency [Hz], NaN where undefined)."""
+        instantaneous frequency [Hz], NaN where undefined).
+        """
         n = integer("n", n, 0)
         k0 = self._k
         n_active = n

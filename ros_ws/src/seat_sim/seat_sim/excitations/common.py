@@ -1,5 +1,6 @@
 """Run settings read by more than one excitation kind (each kind lists the ones it reads in
-its ``run_settings``; the registry merges them into one table with the kinds that use them)."""
+its ``run_settings``; the registry merges them into one table with the kinds that use them).
+"""
 
 from __future__ import annotations
 

@@ -6,7 +6,9 @@ HVLab toolbox; nominal band r.m.s. [m/s^2] over 0.89-11.22 Hz (EM5 to 17.78 Hz).
 
 from __future__ import annotations
 
+import itertools
 import math
+from typing import ClassVar
 
 import numpy as np
 from scipy import integrate, signal
@@ -57,7 +59,8 @@ def _em_class(em_class) -> tuple[str, dict]:
 
 def iso7096_target_psd(em_class: str, f) -> np.ndarray:
     """Target one-sided acceleration PSD [(m/s^2)^2/Hz] of an ISO 7096 class at ``f`` [Hz]:
-    Gp |HP|^2 |LP|^2, |HP|^2 = r^(2n)/(1 + r^(2n)), r = f/fc_hp; |LP|^2 = 1/(1 + (f/fc_lp)^(2m))."""
+    Gp |HP|^2 |LP|^2, |HP|^2 = r^(2n)/(1 + r^(2n)), r = f/fc_hp; |LP|^2 = 1/(1 + (f/fc_lp)^(2m)).
+    """
     _, c = _em_class(em_class)
     f = np.abs(np.asarray(f, dtype=float))
     r_hp = (f / c["hp_fc_hz"]) ** (2 * c["hp_order"])
@@ -87,7 +90,7 @@ def iso7096_spectrum_rms(em_class: str, band_hz: tuple[float, float] | None = No
     top = min(hi, 1.0e3)
     pts = sorted({lo, top} | {fc for fc in (c["hp_fc_hz"], c["lp_fc_hz"]) if lo < fc < top})
     total = 0.0
-    for a, b in zip(pts[:-1], pts[1:], strict=True):
+    for a, b in itertools.pairwise(pts):
         total += integrate.quad(lambda f: float(iso7096_target_psd(key, f)), a, b, limit=200)[0]
     if hi > top:
         total += integrate.quad(lambda f: float(iso7096_target_psd(key, f)), top, hi, limit=200)[0]
@@ -119,7 +122,7 @@ class Iso7096Em(ShapedNoise):
     position = 50
     summary = "ISO 7096 class"
     run_settings = (EM_CLASS, SEED)
-    defaults = {"em_class": "EM1"}
+    defaults: ClassVar[dict] = {"em_class": "EM1"}
 
     def __init__(
         self,

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import ClassVar
 
 import numpy as np
 from scipy import signal
@@ -37,7 +38,7 @@ class BandLimitedRandom(ShapedNoise):
         RMS_MPS2,
         SEED,
     )
-    defaults = {"f_low_hz": 0.5, "f_high_hz": 20.0, "rms_mps2": 1.0}
+    defaults: ClassVar[dict] = {"f_low_hz": 0.5, "f_high_hz": 20.0, "rms_mps2": 1.0}
 
     def __init__(
         self,

@@ -1,6 +1,7 @@
 """The excitation kinds by name (like rosbags' storage plugins): a kind is an Excitation
 subclass in its own module, decorated with :func:`register`. Its run settings, the
-`excitation` choices, the simulator's parameters and the simulate flags come from here."""
+`excitation` choices, the simulator's parameters and the simulate flags come from here.
+"""
 
 from __future__ import annotations
 
@@ -18,7 +19,8 @@ _version = 0
 
 def register(cls: type[Excitation]) -> type[Excitation]:
     """Class decorator: add an excitation kind (its run settings are checked against those of
-    the other kinds first: a shared name must agree in type, default, unit and range)."""
+    the other kinds first: a shared name must agree in type, default, unit and range).
+    """
     if not (isinstance(cls, type) and issubclass(cls, Excitation)):
         raise TypeError(f"{cls!r} is not an Excitation subclass")
     name = cls.name
@@ -118,7 +120,8 @@ def build(settings: Mapping, fs: float) -> Excitation:
 
 def make_excitation(kind: str, fs: float, **params) -> Excitation:
     """Build an excitation by kind name from constructor keyword arguments, over the kind's
-    ``defaults``; ValueError for an unknown kind, unknown or missing arguments."""
+    ``defaults``; ValueError for an unknown kind, unknown or missing arguments.
+    """
     cls = kind_class(kind)
     sig = inspect.signature(cls.__init__)
     accepted = [p for p in sig.parameters if p not in ("self", "fs")]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import ClassVar
 
 import numpy as np
 
@@ -33,7 +34,7 @@ class SineDwell(Excitation):
     position = 10
     summary = "dwell"
     run_settings = (FREQUENCY, AMPLITUDE_MM)
-    defaults = {"frequency_hz": 2.0, "amplitude_m": 0.005}
+    defaults: ClassVar[dict] = {"frequency_hz": 2.0, "amplitude_m": 0.005}
     displacement_known = True
 
     def __init__(

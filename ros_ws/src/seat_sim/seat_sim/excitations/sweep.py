@@ -1,7 +1,10 @@
 """The ADAMS ``SWEEP(time, a, x0, f0, x1, f1, dx)`` as a floor motion, and the paper's
-floor input (Section 4.1, Eq. 13)."""
+floor input (Section 4.1, Eq. 13).
+"""
 
 from __future__ import annotations
+
+from typing import ClassVar
 
 import numpy as np
 
@@ -36,7 +39,7 @@ class AdamsSweep(Excitation):
     position = 20
     summary = "ADAMS SWEEP displacement chirp"
     run_settings = (AMPLITUDE_MM, F_START, F_END, SWEEP_DURATION)
-    defaults = {**PAPER_SWEEP_ARGS, "duration_s": 20.0}
+    defaults: ClassVar[dict] = {**PAPER_SWEEP_ARGS, "duration_s": 20.0}
 
     def __init__(
         self,
@@ -107,7 +110,8 @@ class AdamsSweep(Excitation):
 
     def kinematics_at(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Floor displacement [m], velocity [m/s], acceleration [m/s^2] at times ``t`` [s];
-        only when ``quantity == "displacement"``."""
+        only when ``quantity == "displacement"``.
+        """
         if self.quantity != "displacement":
             raise ValueError("kinematics_at needs quantity='displacement'")
         return self._derivatives(t)
@@ -120,5 +124,6 @@ class AdamsSweep(Excitation):
 def paper_sweep(fs: float, duration_s: float = 20.0) -> AdamsSweep:
     """The paper's floor input ``sweep(time, 5.0, 0.0, 0.1, 20.0, 20.0, 0.01)`` (Eq. 13): a
     5 mm floor DISPLACEMENT chirp 0.1 -> 20 Hz over 20 s (peak acceleration at 20 Hz
-    (2 pi 20)^2 0.005 = 79 m/s^2). The paper simulates 10 s of it: ``duration_s=10.0``."""
+    (2 pi 20)^2 0.005 = 79 m/s^2). The paper simulates 10 s of it: ``duration_s=10.0``.
+    """
     return AdamsSweep(fs, **PAPER_SWEEP_ARGS, duration_s=duration_s)
