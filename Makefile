@@ -1,6 +1,6 @@
 # seatvib: the two commands of the README.
 #   make demo   set up .venv if needed, then run the main job
-#   make test   set up .venv if needed, then lint and run the whole test suite (every tier)
+#   make test   set up .venv if needed, then lint (ruff, mypy) and run the whole test suite (every tier)
 #   make test-fast   the unit tier only (no DDS, no executables): under a minute
 VENV := .venv
 BIN := $(VENV)/bin
@@ -15,9 +15,12 @@ setup:
 demo: setup
 	@$(BIN)/demo --output $(OUT)
 
-test: setup
+lint: setup
 	@$(BIN)/ruff check ros_ws tests bench tools
 	@$(BIN)/ruff format --check ros_ws tests bench tools
+	@$(BIN)/mypy
+
+test: lint
 	@$(BIN)/python -m pytest tests
 
 test-fast: setup

@@ -19,6 +19,7 @@ import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 from .storage_mcap import CHUNK_BYTES
 from .writer import BagDirectory, check_time
@@ -145,7 +146,7 @@ class RecordingBag(BagDirectory):
     def __enter__(self) -> RecordingBag:
         return self.open()
 
-    def __exit__(self, exc_type, exc, tb) -> bool:
+    def __exit__(self, exc_type, exc, tb) -> Literal[False]:
         if exc_type is None:
             self.close()
         else:
