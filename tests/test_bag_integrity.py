@@ -311,7 +311,8 @@ def test_bulk_decoder_is_bit_identical_to_full_deserialisation(variant, tmp_path
     if variant == "patched_index":  # the index (no CRC) lies: the chunk (CRC) decides
         data = bytearray(f.read_bytes())
         with open(f, "rb") as fh:
-            index = next(r for r in StreamReader(fh, emit_chunks=True).records if type(r).__name__ == "MessageIndex")  # fmt: skip
+            records = StreamReader(fh, emit_chunks=True).records
+            index = next(r for r in records if type(r).__name__ == "MessageIndex")
         entry = struct.pack("<QQ", *index.records[3])
         at = data.find(entry)
         data[at + 8 : at + 16] = struct.pack("<Q", index.records[3][1] + 1)
@@ -329,7 +330,8 @@ def test_bulk_decoder_is_bit_identical_to_full_deserialisation(variant, tmp_path
 
 
 def test_accel_stamped_split_and_sqlite_bags_are_bit_identical(tmp_path):
-    msgs = [("/acc", int(t), raw_accel(int(t), float(v), "a" * (i % 5))) for i, (t, v) in enumerate(zip(STAMPS[:500], Z[:500]))]  # fmt: skip
+    pairs = enumerate(zip(STAMPS[:500], Z[:500]))
+    msgs = [("/acc", int(t), raw_accel(int(t), float(v), "a" * (i % 5))) for i, (t, v) in pairs]
     f = write_mcap(tmp_path / "a.mcap", msgs, topics={"/acc": ACCEL})
     for axis in ("x", "y", "z"):
         assert_same_as_reference(f, "/acc", axis)

@@ -1,4 +1,7 @@
-"""Two seats side by side (config/two_seats.yaml): `ros2 launch seat_bringup two_seats.launch.py`."""
+"""Two seats side by side (config/two_seats.yaml).
+
+`ros2 launch seat_bringup two_seats.launch.py`
+"""
 
 import os
 

@@ -502,7 +502,8 @@ def run(args, out: Path) -> int:
         )
 
         print(
-            f"{PROG}: stage 2: calling the optimizer ({'GA-BP' if args.paper_pipeline else 'GP + infill'} surrogate, NSGA-II)",
+            f"{PROG}: stage 2: calling the optimizer "
+            f"({'GA-BP' if args.paper_pipeline else 'GP + infill'} surrogate, NSGA-II)",
             flush=True,
         )
         t = time.monotonic()

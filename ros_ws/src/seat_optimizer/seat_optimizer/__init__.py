@@ -1,1 +1,1 @@
-"""GA-BP surrogate plus NSGA-II optimisation of seat stiffness and damping behind a ROS 2 service."""
+"""GA-BP surrogate plus NSGA-II optimisation of seat stiffness and damping, as a ROS 2 service."""

@@ -1,1 +1,1 @@
-"""The friction-damped air-spring scissor seat model, its test inputs, the simulator node and the simulate/calibrate CLIs."""
+"""The friction-damped air-spring scissor seat model, its inputs, the simulator and its CLIs."""

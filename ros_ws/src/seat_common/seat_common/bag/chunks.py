@@ -20,7 +20,15 @@ from .records import gather
 MESSAGE_OPCODE = 0x05
 MESSAGE_INDEX_OPCODE = 0x07
 RECORD = np.dtype([("opcode", "u1"), ("length", "<u8")])  # every MCAP record starts so
-MESSAGE = np.dtype(RECORD.descr + [("channel", "<u2"), ("sequence", "<u4"), ("log_time", "<u8"), ("publish_time", "<u8")])  # fmt: skip
+MESSAGE = np.dtype(
+    [
+        *RECORD.descr,
+        ("channel", "<u2"),
+        ("sequence", "<u4"),
+        ("log_time", "<u8"),
+        ("publish_time", "<u8"),
+    ]
+)
 INDEX = np.dtype(RECORD.descr + [("channel", "<u2"), ("entries_bytes", "<u4")])
 ENTRY = np.dtype([("log_time", "<u8"), ("offset", "<u8")])
 

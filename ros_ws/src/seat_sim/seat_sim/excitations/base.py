@@ -71,8 +71,9 @@ class Excitation(ABC):
 
     A kind registered with ``registry.register`` also declares, as class attributes:
     ``name`` (its `excitation` setting value), ``summary`` (a few words for that setting's
-    description), ``position`` (its place among the choices), ``run_settings`` (the SettingSpec entries it reads), ``defaults``
-    (make_excitation's keyword defaults) and the classmethod ``arguments(settings, fs)``.
+    description), ``position`` (its place among the choices), ``run_settings`` (the SettingSpec
+    entries it reads), ``defaults`` (make_excitation's keyword defaults) and the classmethod
+    ``arguments(settings, fs)``.
     ``displacement_known``: the kind is a floor displacement and offers ``kinematics_at(t)``.
     """
 
