@@ -12,19 +12,7 @@ the suspension height h between the lower and upper pivots: h = (l1 + l2) sin(al
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
-
-
-def scissor_angle(suspension_height: float, l1: float, l2: float) -> float:
-    """Scissor bar angle alpha [rad] to the base for a pivot-to-pivot height [m]."""
-    length = l1 + l2
-    if not 0.0 < suspension_height < length:
-        raise ValueError(
-            f"suspension height {suspension_height:.4g} m must lie in (0, l1+l2={length:.4g} m)"
-        )
-    return math.asin(suspension_height / length)
 
 
 def lever_ratio(l1: float, l2: float) -> float:
