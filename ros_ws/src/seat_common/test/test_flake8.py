@@ -1,5 +1,4 @@
-"""ament_flake8 over this package, configured by the [flake8] section of its setup.cfg."""
-
+# ament_flake8 over this package, configured by the [flake8] section of its setup.cfg.
 from pathlib import Path
 
 import pytest
