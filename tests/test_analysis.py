@@ -69,7 +69,7 @@ def test_sweep_meets_accuracy_through_whole_record_estimate():
     f_r, peak = model.resonance(params)
     assert abs(res.resonance_frequency_hz - f_r) < 0.06
     assert res.peak_transmissibility == pytest.approx(peak, rel=0.03)
-    # plain Welch on the same sweep is biased (NOTES.md): the method choice matters
+    # plain Welch on the same sweep is biased (../shared/paper/NOTES.md): the method choice matters
     welch = run(floor, seat, fs, method="welch", resolution_hz=0.1)
     assert spectrum_error(welch, params, 0.8, 1.6) > 0.05
 

@@ -54,7 +54,7 @@ SMALL = {
 @pytest.fixture(autouse=True, scope="module")
 def _torch_threads_as_the_pipeline():
     """The surrogate called directly runs with the pipeline's torch_threads (default 1), not
-    torch's default of one thread per core (which a loaded machine makes 1.5x slower).
+    torch's default of one thread per core (slower on a loaded machine).
     """
     before = torch.get_num_threads()
     torch.set_num_threads(pl.OptimizerConfig().torch_threads)

@@ -2,7 +2,7 @@
 
 Accuracy is checked against the exact complex response of the linear seat model
 (seat_sim.model.frequency_response) on simulated records, including a sine sweep, where
-plain Welch is biased (NOTES.md, "Transmissibility estimation"). The simulator is an
+plain Welch is biased (../shared/paper/NOTES.md, "Transmissibility estimation"). The simulator is an
 exact first-order-hold discretisation, so the sampled-data response is H(f) sinc^2(f/fs):
 about 0.5 % below H at 8 Hz for fs = 200 Hz; the tolerances below include that.
 """
@@ -271,7 +271,8 @@ def test_sweep_whole_record_is_accurate_and_plain_welch_is_biased(sweep_record):
     f = s.frequency_hz[_band(s.frequency_hz)]
     sampled = np.abs(model.frequency_response(DEFAULT, f)) * np.sinc(f / FS) ** 2
     assert np.max(np.abs(s.magnitude[_band(s.frequency_hz)] / sampled - 1)) < 0.002
-    # NOTES.md: Welch with 8-16 s segments reads |H| ~10 % high at 0.8-1.6 Hz on this sweep
+    # ../shared/paper/NOTES.md: Welch with 8-16 s segments reads |H| ~10 % high at 0.8-1.6 Hz
+    # on this sweep
     for seg_s in (8.0, 16.0):
         w = estimate_transmissibility(x, y, FS, resolution_hz=1.0 / seg_s, method="welch")
         b = _band(w.frequency_hz, 0.8, 1.6)
@@ -523,7 +524,7 @@ def test_sdof_formulas_and_exact_fit(zeta):
     dense = sdof_transmissibility(rr, 1.0, zeta)
     assert peak == pytest.approx(dense.max(), rel=1e-9)
     assert r == pytest.approx(rr[np.argmax(dense)], abs=1e-4)
-    if zeta <= 0.1:  # the NOTES.md approximation holds for light damping
+    if zeta <= 0.1:  # the ../shared/paper/NOTES.md approximation holds for light damping
         assert peak == pytest.approx(math.sqrt(1 + 4 * zeta**2) / (2 * zeta), rel=0.01)
     assert zeta_from_peak(peak) == pytest.approx(zeta, rel=1e-8)
     f = np.arange(0.0, 20.0, 0.05)

@@ -55,7 +55,8 @@ def test_response_structure():
         assert abs(h[0]) < 1e-3 and abs(h[-1]) < 1e-3  # band limiting at both ends
         np.testing.assert_allclose(wt.weighting_response(kind, -f), np.conj(h))
     # Wd has no upward step: Wk / Wd between them is the step alone at low frequency,
-    # (f5/f6)^2 (NOTES.md) times the a-v transitions' ratio, which is 1 well below 2 Hz
+    # (f5/f6)^2 (../shared/paper/NOTES.md) times the a-v transitions' ratio, which is 1 well
+    # below 2 Hz
     r = wt.weighting_factor("Wk", 0.05) / wt.weighting_factor("Wd", 0.05)
     assert r == pytest.approx((2.37 / 3.35) ** 2, rel=2e-3)
     assert np.asarray(wt.weighting_factor("Wk", 5.0)).shape == ()
