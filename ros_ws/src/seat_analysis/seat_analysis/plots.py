@@ -1,23 +1,6 @@
 """Figures of a seat analysis (matplotlib, Agg; no pyplot, no global state).
 
-Used by ``analyze_bag --plot`` and reusable by the demo:
-
-    hist = weighted_histories(floor_t, floor_a, seat_t, seat_a, settings)
-    fig = analysis_figure(result, settings, hist, title="run 1")
-    save_png(fig, "out/run1.png")
-
-Panels of :func:`analysis_figure`:
-
-1. transmissibility |H1| vs frequency: the resonance search band shaded, the resonance
-   marked and annotated, bins whose coherence is below the threshold drawn as red crosses;
-2. coherence vs frequency with the threshold line (low bins in red);
-3. the ISO 2631-1 weighted time histories of floor and seat: running r.m.s. (tau = 1 s,
-   ISO 2631-1 Eq. 4) with the overall a_w (dashed) and the MTVV (marker) annotated.
-
-The weighted histories are recomputed with the core's own pieces, exactly as
-``analysis.SeatAnalysis`` does: ``ingest.StreamAligner`` (same rate, gap, DC and latency
-settings, ``analysis.aligner_for``) and ``comfort.WeightedStreams``, so the a_w / MTVV of
-the curves equal the result's.
+More: docs/modules.md (`seat_analysis.plots`).
 """
 
 from __future__ import annotations

@@ -1,25 +1,6 @@
 """`play_bag`: publish a rosbag2 bag's topics with their recorded timing.
 
-    play_bag bags/sweep_default                       # every topic, in real time
-    play_bag out/run1 --rate 2 --start-offset 10 --topics /seat/floor/imu /seat/cushion/imu
-    play_bag out/run1 --remap /seat/floor/imu:=/rig/floor/imu --loop
-    play_bag out/run1 --clock 100 --restamp           # for use_sim_time consumers
-
-Publishes the raw CDR bytes as recorded (rclpy Publisher.publish(bytes) -> publish_raw),
-with the QoS the recording's publishers offered (player.plan_topics ->
-seat_common.bag.playback_qos), each message at its recorded time offset (scaled by 1/--rate; see
-player.py for the timing method). With --restamp the header stamps become the publish time
-(see player.py). The bag may be MCAP or sqlite3, split, written by this suite, plain rosbags
-or rosbag2.
-
-Before the first message the whole bag is read once (chunk CRCs, decompression, per-topic
-counts against the metadata): a bag analyze_bag would call corrupt is refused, not played.
-
-Stop with Ctrl-C or SIGTERM. On exit a summary with the timing accuracy goes to stdout
-(``play_bag: published N messages ... timing |publish - due| median X ms, p95 Y ms ...``);
---timing-json FILE writes it as JSON (the file is reserved before playing, so an unwritable
-path fails at once). Errors: one line ``play_bag: error: ...`` on stderr, non-zero exit (2:
-usage; 1: a missing/corrupt bag, unknown topic, bad remap, unwritable --timing-json, ...).
+More: docs/modules.md (`seat_bringup.cli_play_bag`).
 """
 
 from __future__ import annotations

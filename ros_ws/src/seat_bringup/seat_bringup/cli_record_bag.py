@@ -1,31 +1,6 @@
 """`record_bag`: record topics of a running ROS graph to a rosbag2 bag.
 
-    record_bag -o out/run1                        # the suite's topics (INTERFACES.md)
-    record_bag /seat/floor/imu /seat/cushion/imu -o out/imu --compression zstd
-    record_bag -a -x '^/rosout' -o out/all --max-bag-duration 60
-    record_bag --reindex out/run1                 # after a crash / kill -9
-
-Default topics: the simulator's and the analyzer's of INTERFACES.md under --namespace
-(default /seat) and /diagnostics. The bag is MCAP (``-s sqlite3`` on request), metadata
-version 9, with message definitions and the publishers' offered QoS (see seat_common.bag and
-record_node.py for what is stored and how QoS and discovery work).
-
-Stop with Ctrl-C (SIGINT) or SIGTERM (or --duration): the bag is closed cleanly, every
-message received is in it, metadata.yaml is complete, and a summary line
-``record_bag: recorded N messages (received N) ...`` goes to stdout.
-
-Splitting (--max-bag-size BYTES, --max-bag-duration S): rosbag2 style, NAME_0.mcap,
-NAME_1.mcap, ... in the one bag directory with one metadata.yaml listing every file. Sizes
-below 128 KiB and durations below 0.1 s are refused (a file per few messages loses data).
-
-After SIGKILL the files hold everything up to the last flushed chunk (--flush-interval,
-default 1 s) but no metadata; ``record_bag --reindex BAG`` rebuilds it (repairing a
-truncated MCAP file) and prints what it found.
-
-Errors: one line ``record_bag: error: ...`` on stderr and a non-zero exit (2: usage, 1: an
-existing bag without --overwrite, an unwritable path, a full disk, ...). A bag that could
-not be created is not left behind; one the disk stopped mid-way keeps what was written
-(reindex it; the error says how many messages that recovers).
+More: docs/modules.md (`seat_bringup.cli_record_bag`).
 """
 
 from __future__ import annotations

@@ -1,25 +1,6 @@
 """Core of ``play_bag`` (no rclpy): what to publish where with which QoS, and when.
 
-Reading goes through seat_common.bag (the mcap library for MCAP, rosbags for the rest), so
-the player takes bags written by this suite (record_bag, simulate), by plain ``rosbags`` or
-by rosbag2, MCAP or sqlite3, split or not, compressed or not.
-
-Timing: message *k* with record time ``t_k`` is due at ``T0 + (t_k - t_start) / rate`` on the
-monotonic clock, ``t_start`` = the bag's first record time + ``start_offset``, ``T0`` = when the
-pass started. The loop sleeps until a little before the due time (``time.sleep`` in slices
-that also watch for a stop request) and busy-waits the last ``SPIN_NS`` for sub-millisecond
-precision; messages already due (after a hiccup, or several with one record time) go out back
-to back without sleeping, so the schedule never drifts. Every publish records its error
-(publish time - due time) in :class:`TimingStats`, which the CLI reports.
-
-/clock (``clock_hz`` > 0): ticks every 1/clock_hz s of wall time carrying the bag time of the
-tick, ``t_start + (tick - T0) * rate`` (the recorded timeline), for use_sim_time consumers.
-
-Restamping (--restamp): header stamps become the publish time - the system clock, or with
---clock the simulated time published on /clock (which is then the record time). A message
-whose first field is a std_msgs/Header (Imu, JointState, DiagnosticArray, ...) gets its 8
-stamp bytes patched in place (:func:`patch_header_stamp`, exactly what deserialise - set -
-serialise gives); one with a header further in is deserialised and serialised by the shell.
+More: docs/modules.md (`seat_bringup.player`).
 """
 
 from __future__ import annotations

@@ -1,26 +1,6 @@
 """The recorder's ROS shell: a node that discovers topics and writes their raw messages.
 
-Discovery: every ``discovery_interval`` (and at start) the node lists the graph
-(get_topic_names_and_types) and subscribes to each selected topic that has at least one
-publisher, with the type the graph reports; the message class comes from the type string
-(importlib, "pkg/msg/Name" -> pkg.msg.Name). Topics appearing late are picked up by the next
-scan (messages published before it are not in the bag, as with ``ros2 bag record``).
-
-Discovery and the periodic flush run on a steady-time timer (they work with use_sim_time
-before any /clock arrives).
-
-Subscriptions are RAW (``raw=True``): the callback gets the CDR bytes as they came off the
-wire and writes them unchanged, with the receive time on the node clock (use_sim_time
-aware) as record time. QoS: the publishers' offered profiles
-(get_publishers_info_by_topic) are stored in the bag, and the subscription is the
-compatible one (seat_common.bag.subscription_qos: best effort if any publisher is best effort,
-transient local only if all are, keep last ``qos_depth``). A publisher that turns up later
-with a QoS the subscription cannot receive from (best effort vs a reliable request, volatile
-vs transient local) makes the node re-subscribe compatibly; what the old subscription has
-received is recorded first.
-
-Also the rclpy <-> QosSpec conversions the player uses. The recorder holds its node (it is
-no Node subclass), so nothing of rclpy's own state is touched.
+More: docs/modules.md (`seat_bringup.record_node`).
 """
 
 from __future__ import annotations

@@ -1,20 +1,6 @@
 """The suite file: one YAML that starts the seatvib nodes (no rclpy import).
 
-It is a ROS 2 params file (node sections with `ros__parameters`, usable as --params-file)
-plus one extra top-level key `seatvib_nodes`, the node list:
-
-    seatvib_nodes:
-      - package: seat_sim          # optional; checked against the known executables
-        executable: simulator
-        namespace: /seat           # optional (the node's own default otherwise)
-        name: simulator            # optional node-name override (-r __node:=)
-        remappings: {floor/imu: /rig/floor/imu}   # optional, relative or absolute names
-        parameters: {rate: 1000}   # optional extra -p overrides
-    /seat/simulator:
-      ros__parameters: {excitation: rms_sweep, K1: 31401.0}
-
-`bringup` (cli_bringup.py) and the launch files (launch/*.launch.py) both read it through
-`load_suite`, so a real ROS 2 install and this machine start the same graph.
+More: docs/modules.md (`seat_bringup.suite`).
 """
 
 from __future__ import annotations

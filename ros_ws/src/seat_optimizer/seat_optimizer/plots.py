@@ -1,19 +1,6 @@
 """Figures of an optimization result (matplotlib, Agg; no pyplot, no global state).
 
-Used by ``optimize --plot`` and reusable by the demo:
-
-    fig = optimization_figure(result)      # result: the optimize JSON as a dict
-    save_png(fig, "out/optimization.png")
-
-Panels of :func:`optimization_figure`:
-
-1. objective space (resonance frequency f vs maximum transmissibility TR): the LHS samples
-   (true model), the verified Pareto front, the surrogate's predicted front, the baseline
-   (default seat) and the selected design (simulated, and the surrogate's prediction);
-2. transmissibility |H(f)| of the cushion over 0.5-20 Hz from
-   ``seat_sim.model.frequency_response``: the base seat before (the default seat or
-   ``seat_params_file``) and with the selected K1, C1, K2, C2 after. For ``coulomb`` the
-   curves use the ``equivalent`` linearisation (the exact response needs a linear mode).
+More: docs/modules.md (`seat_optimizer.plots`).
 """
 
 from __future__ import annotations

@@ -1,17 +1,6 @@
 """Self-levelling air spring: K1 from pressure, effective area and volume (docs/model.md, 5).
 
-The air spring acts at the cross-bar O, so it carries the supported weight through the
-lever ratio r = l2/(l1+l2): F_a = (m1 + m2) g / r. The levelling valve sets the air mass so
-that the spring carries that load at the ride height: gauge pressure p_g = F_a / A_e(h).
-Around that point the gas is polytropic (p V^n constant), and the spring's stiffness is
-
-    K1 = n (p_atm + p_g) A_e^2 / V - p_g dA_e/de                                 (M14)
-
-with V(h) = V_ref + integral of A_e over the extension e = e_ref + r (h - h_ref). The
-parameter K1 is this stiffness at the reference load (`reference_load_mass`) and height
-(`reference_height`); it fixes the reference volume V_ref, so the optimizer's design variable
-stays the paper's K1. `air_spring: constant` keeps K1 at every load and height (the paper's
-constant-stiffness model).
+More: docs/modules.md (`seat_sim.air_spring`), docs/model.md.
 """
 
 from __future__ import annotations

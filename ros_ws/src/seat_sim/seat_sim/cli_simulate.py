@@ -1,25 +1,6 @@
 """`simulate`: the simulator's model and excitations offline, faster than real time.
 
-    simulate --excitation sine --frequency 2 --duration 30 --output out/dwell --json out/dwell.json
-
-Writes a rosbag2 bag (MCAP by default) with the simulator node's topics and types
-(/seat/floor/imu, /seat/cushion/imu: sensor_msgs/Imu, REP 145 with +9.80665 m/s^2 on z;
-/seat/joint_states; /seat/excitation/frequency once per tick_period) and/or a JSON summary
-{"duration_s", "sample_rate_hz", "samples", "floor_rms_mps2", "cushion_rms_mps2",
-"transmissibility_rms", "max_suspension_travel_m", ...}. The r.m.s. values are gravity-free
-and taken over the settled part of the run, from max(2 s, 20 % of the run) (at most half of
-it) to the end; transmissibility_rms is their ratio, as a rig reads a sine dwell. Sample
-stamps start at 0 s. The model runs in 1 s chunks, so memory stays flat for long runs.
-
-Settings (simulation.run_settings() and params.PARAM_SPECS) come from the defaults, then
---params-file (a ROS 2 params file, e.g. the node's), then the flags and -p NAME=VALUE
-(which must not contradict each other). The excitation flags are generated from the
-excitation registry: one per setting, `--f-start` for `f_start` (and `--rms` for
-`rms_mps2`). A sweep spans --duration unless its length is given; --duration defaults to
-one pass of a finite excitation and to 30 s otherwise.
-
-Errors: one line `simulate: error: ...` on stderr, exit status 2 (usage) or 1 (bad value,
-file or run); the bag and JSON appear only when the whole run succeeded.
+More: docs/modules.md (`seat_sim.cli_simulate`).
 """
 
 from __future__ import annotations

@@ -1,20 +1,6 @@
 """The friction model (`coulomb` mode, the default): slider friction with stick, end stops.
 
-Friction at the sliding joint B (docs/model.md, Eq. M10): mu times the joint's normal
-force, which the scissor mechanics give as half the load the suspension carries, gravity
-and dynamic load: N = share |W - k_s z1 - c_d z1'| (W = (m1 + m2) g; share 1/2, Eq. 5).
-Seen at the seat top it is F_c = phi share |W - k_s z1 - c_d z1'| with the slider friction
-factor phi = mu tan(alpha)/(1 - mu tan(alpha)). It is regularised with the Dahl model (a
-presliding "bristle" of travel z_max): F = F_c zf / z_max with
-dzf/dt = z1' - |z1'| zf / z_max, updated exactly per substep, so reversals stick
-(stiffness F_c / z_max) and sliding gives +-F_c, amplitude dependent as in real seats.
-End stops: a buffer spring of stiffness k_b beyond +-stroke (acting between top and base,
-it bypasses the linkage and does not load the slider).
-
-The loop is compiled with numba; it integrates with classical RK4 on fixed substeps
-chosen from the fastest mode, with the floor acceleration linear between samples
-(the same first-order hold as the linear modes, which it reproduces for mu = 0).
-Its frequency-domain counterpart is linearisation.py.
+More: docs/modules.md (`seat_sim.coulomb`).
 """
 
 from __future__ import annotations

@@ -1,20 +1,6 @@
 """Frequency-domain path of the friction model: one fast evaluation per design (no ROS).
 
-The `coulomb` mode's slider friction (Dahl, docs/model.md section 4) is replaced by an
-equivalent linear element solved at the response it produces:
-
-- sines (`sine_response`): harmonic balance with the Dahl describing function (M11), exact
-  per amplitude (closed form below), solved for the relative amplitude at each frequency;
-  in the Coulomb limit c_eq = 4 F_c / (pi omega X);
-- random floor inputs (`random_response`): Gaussian equivalent linearisation (M12) of the
-  Dahl bristle (Wen's method): a spring in series with a damper, both set by the r.m.s.
-  relative velocity and the velocity-bristle correlation, solved for those two numbers.
-
-Linear friction modes (`none`, `equivalent`) pass through as the exact response. The
-time-domain model (coulomb.py) stays the true model; these are checked against it
-(tests/test_linearisation.py). The suspension's end stops are not part of the
-linearisation: `RandomResponse.end_stop_contacts_per_s` and the sine relative amplitude say
-when they would be reached.
+More: docs/modules.md (`seat_sim.linearisation`).
 """
 
 from __future__ import annotations

@@ -1,20 +1,6 @@
 """Two-mass air-spring scissor seat model (paper sections 3-4), pure numpy/scipy.
 
-Coordinates relative to the floor (docs/model.md, Eq. M8): z1 = frame - floor,
-z2 = load - floor, input a0 = floor acceleration [m/s^2]:
-
-    m1 z1'' = -F_s + K2 (z2 - z1) + C2 (z2' - z1') - m1 a0
-    m2 z2'' =      - K2 (z2 - z1) - C2 (z2' - z1') - m2 a0
-
-F_s is the suspension force at the seat top: k_s z1 + c_s z1' in the linear friction
-modes (`none`: c_s = C1 J^2; `equivalent`: c_s = C1 J^2 / (1 - mu tan(alpha))), and in
-`coulomb` mode (the default, coulomb.py) k_s z1 + C1 J^2 z1' + slider friction (mu times the
-normal force from the scissor mechanics, Dahl-regularised, with stick) + end-stop buffers.
-k_s = K1 r^2 with K1 of the levelled air spring at the seat's load and ride height
-(air_spring.py). The cushion-surface acceleration is a0 + z2''.
-
-Outputs per sample (`SimulationResult`): floor and cushion acceleration, suspension and
-cushion deflection [m], velocity [m/s] and force [N] (compression positive).
+More: docs/modules.md (`seat_sim.model`), docs/model.md.
 """
 
 from __future__ import annotations

@@ -1,16 +1,6 @@
 """Virtual test rig: run the paper's test protocols on the model and read TR and f.
 
-- `sine_dwell_transmissibility`: settled sine dwells (Table 1 protocol: 5 mm, 1-10 Hz),
-  r.m.s. ratio of cushion to floor acceleration over the settled part.
-- `sweep_transmissibility`: the rig sweep (Table 2 protocol: 0.5-20 Hz at 2 m/s^2 r.m.s.),
-  read with whole-record spectra H1 = sum(Y X*) / sum(|X|^2) over narrow frequency bands
-  (../shared/paper/NOTES.md: whole-record ratios stay within ~1 % on sweeps where Welch
-  segments leak).
-- `peak_of_curve`: resonance frequency and peak TR with a quadratic fit over several bins
-  (heavily damped seats have flat peaks: ../shared/paper/NOTES.md).
-For the linear friction modes `exact_peak` gives the same numbers from H(f) directly; for
-the friction model (the default) linearisation.sine_response / sine_peak is the fast
-counterpart (harmonic balance), checked against these read-outs.
+More: docs/modules.md (`seat_sim.rig`).
 """
 
 from __future__ import annotations

@@ -1,21 +1,6 @@
 """Paper Table 2 from one physical seat: nine damping-level x seat-height conditions.
 
-One seat (the default seat's suspension: air spring, friction, geometry) carries the
-seat-test load; the conditions differ only where the seat does:
-- damping level -> damper coefficient C1 (ordered min <= medium <= max, Eq. 16 range);
-- seat height -> ride height (ordered), which acts through the levelled air spring
-  (pressure, volume, effective area: air_spring.py) and the linkage (alpha: damper ratio J,
-  slider friction factor phi).
-Shared by all nine: the seat-test cushion K2 at a cushion damping ratio (C2 follows). The
-air spring's effective-area gradient is the seat's (config/seat_geometry.yaml): Table 2
-cannot identify it (docs/calibration.md).
-
-The fit is bounded least squares on the relative errors of peak TR and resonance frequency,
-each from the harmonic-balance response under the rig's sweep (0.5-20 Hz at 2 m/s^2
-r.m.s.: floor amplitude a_peak / omega^2), from many Latin-hypercube starts; the best is
-kept. Every condition is then run through the simulated rig sweep (time domain, the true
-model) and read as a rig reads it. Leave-one-condition-out refits without each condition
-and predicts it. docs/calibration.md shows the numbers (tools/paper_tables.py).
+More: docs/modules.md (`seat_sim.table2`).
 """
 
 from __future__ import annotations

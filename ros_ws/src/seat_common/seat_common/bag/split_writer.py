@@ -2,14 +2,7 @@
 ``NAME_1.mcap``, ... and one metadata.yaml listing every file (``ros2 bag play NAME`` and
 rosbags read it as one bag). Files are named so also when nothing is split.
 
-A split happens before the first message that finds the open file at/over ``max_bytes`` or
-spanning ``max_duration`` past its first message. Limits below what one file can usefully
-hold (a chunk, a tenth of a second) are refused: a new file for every few messages costs
-more than a recorder at sensor rates can spend, and messages would be lost.
-
-Crash safety: the open MCAP chunk is written out (sqlite3 commits) every ``flush_interval_s``;
-after SIGKILL the files hold everything up to then, without metadata.yaml or MCAP summary
-(``record_bag --reindex`` rebuilds them: recovery.py).
+More: docs/modules.md (`seat_common.bag.split_writer`).
 """
 
 from __future__ import annotations
