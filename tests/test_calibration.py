@@ -136,6 +136,22 @@ def test_calibrate_cli_errors_are_one_line(tmp_path, argv, needle):
     assert not out.exists()
 
 
+@pytest.mark.ros
+def test_calibrate_writes_only_the_json_when_only_the_json_is_asked(tmp_path):
+    """-o is optional: `calibrate TABLE --json R.json` is the documented command."""
+    js = tmp_path / "R.json"
+    argv = [str(CONFIG / "paper_table1.csv"), "--json", str(js), "--free", "K1", "--starts", "1"]
+    done = subprocess.run(
+        [sys.executable, "-m", "seat_sim.cli_calibrate", *argv, "--leave-one-out", "off"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    assert json.loads(js.read_text())["free"] == ["K1"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["R.json"]
+
+
 def test_fit_recovers_a_known_seat_from_its_table():
     truth = SeatParams(
         K1=60e3, C1=9e3, K2=22e3, C2=900.0, frame_mass=25.0, load_mass=80.0, friction="none"
