@@ -2,7 +2,6 @@
 
 import ast
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -13,14 +12,16 @@ pytestmark = pytest.mark.unit
 
 REPO = Path(__file__).resolve().parents[1]
 PKG = REPO / "ros_ws/src/seat_bringup"
-SUITES = sorted((PKG / "config").glob("*.yaml"))
+SUITES = sorted(  # the suite files of config/ (the others are plain params files)
+    p for p in (PKG / "config").glob("*.yaml") if suite.NODE_LIST_KEY in p.read_text()
+)
 
 
 @pytest.mark.parametrize("path", SUITES, ids=[p.name for p in SUITES])
 def test_shipped_suite_files_load_and_name_real_executables(path):
     s = suite.load_suite(path)
     for node in s.nodes:
-        cmd = node.command(str(Path(sys.executable).parent), "params.yaml")
+        cmd = node.command("params.yaml")
         assert Path(cmd[0]).name == node.executable
     # every params section addresses a node the list starts
     names = {f"{n.namespace or ''}/{n.name or n.executable}" for n in s.nodes}

@@ -2,7 +2,9 @@
 
 Each node gets the suite's params file, its namespace and remappings; Ctrl-C (SIGINT) or
 SIGTERM stops them all; if one exits with an error, the others are stopped and bringup
-exits non-zero. `--dry-run` prints the commands.
+exits non-zero. `--dry-run` prints the commands. --namespace, --use-sim-time and
+--params-file are the launch files' namespace:=, use_sim_time:= and params_file:=.
+Executables are found as `ros2 run` finds them (seat_common.executables).
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ import time
 from pathlib import Path
 
 from seat_common.cli import CliParser, print_error
+from seat_common.params_file import load_ros_parameters
 
 from .suite import load_suite
 
@@ -33,16 +36,31 @@ def main(argv=None) -> int:
         default=0.0,
         help="stop everything after this many seconds (0 = until Ctrl-C)",
     )
+    ap.add_argument(
+        "--namespace", default="", help="push every node under this namespace (as namespace:=)"
+    )
+    ap.add_argument(
+        "--use-sim-time",
+        choices=("true", "false"),
+        help="set use_sim_time on every node (as use_sim_time:=)",
+    )
+    ap.add_argument(
+        "--params-file",
+        help="ROS 2 params file given to every node after the suite's (as params_file:=)",
+    )
     args = ap.parse_args(argv)
     try:
-        suite = load_suite(args.suite)
+        sim_time = None if args.use_sim_time is None else args.use_sim_time == "true"
+        suite = load_suite(args.suite).with_arguments(args.namespace, sim_time)
+        if args.params_file:
+            load_ros_parameters(args.params_file)  # a params file, or one line and exit 1
     except ValueError as exc:
         return print_error(PROG, exc)
-    bin_dir = str(Path(sys.executable).parent)
+    extra = (str(Path(args.params_file).resolve()),) if args.params_file else ()
     with tempfile.TemporaryDirectory(prefix="seatvib-bringup-") as tmp:
         params = str(Path(tmp) / "params.yaml")
         suite.write_params_file(params)
-        commands = [n.command(bin_dir, params if suite.parameters else None) for n in suite.nodes]
+        commands = [n.command(params if suite.parameters else None, extra) for n in suite.nodes]
         if args.dry_run:
             for c in commands:
                 print(shlex.join(c))

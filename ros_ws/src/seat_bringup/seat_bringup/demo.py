@@ -19,7 +19,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import shutil
 import signal
 import subprocess
 import sys
@@ -35,9 +34,11 @@ from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
 from seat_common.cli import CliError, CliParser, check_inputs_kept, enclosing_bag, print_error
+from seat_common.executables import find_executable
 from seat_optimizer.presets import PRESETS
 
 from . import report
+from .suite import EXECUTABLES
 
 PROG = "demo"
 # the optimizer's improved pipeline (GP surrogate with infill rounds), as ROS parameters
@@ -45,7 +46,7 @@ IMPROVED_PIPELINE = PRESETS["improved"]
 NS = "/seat"
 DRAIN_S = 1.0  # wall time the analyzer gets to take samples in flight before its reset
 RECORD_SLACK_S = 0.05  # analyzer record longer than the stage by more: it held older samples
-ANALYZER_STATUS = "seat_analysis: analyzer"
+ANALYZER_STATUS = f"{NS}/analyzer: analyzer"  # seat_common.ros.status_name
 
 
 class DemoError(Exception):
@@ -208,9 +209,12 @@ class Processes:
         self.procs: dict[str, subprocess.Popen] = {}
 
     def start(self, name: str, cmd: list[str]) -> None:
-        exe = shutil.which(cmd[0], path=str(Path(sys.executable).parent)) or shutil.which(cmd[0])
+        exe = find_executable(EXECUTABLES[cmd[0]], cmd[0])
         if exe is None:
-            raise DemoError(f"executable '{cmd[0]}' not found (run tools/bootstrap.sh)")
+            raise DemoError(
+                f"executable '{cmd[0]}' not found (run tools/bootstrap.sh, or source the "
+                "install space)"
+            )
         log = open(self.logs / f"{name}.log", "w")  # noqa: SIM115 - closed with the process
         self.procs[name] = subprocess.Popen(
             [exe, *cmd[1:]], stdout=log, stderr=subprocess.STDOUT, start_new_session=True

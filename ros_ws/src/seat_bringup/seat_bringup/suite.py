@@ -19,10 +19,10 @@ plus one extra top-level key `seatvib_nodes`, the node list:
 
 from __future__ import annotations
 
-import shutil
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
+from seat_common.executables import find_executable
 from seat_common.params_file import load_yaml, node_sections, write_params_file
 
 NODE_LIST_KEY = "seatvib_nodes"
@@ -44,11 +44,13 @@ class NodeSpec:
     parameters: dict = field(default_factory=dict)
     arguments: list[str] = field(default_factory=list)
 
-    def ros_args(self, params_file: str | None) -> list[str]:
-        """`--ros-args ...` for this node (params file, overrides, namespace, remaps)."""
+    def ros_args(self, params_file: str | None, extra_params: tuple[str, ...] = ()) -> list[str]:
+        """`--ros-args ...` for this node (params files, later ones winning, overrides,
+        namespace, remaps)."""
         args = ["--ros-args"]
-        if params_file:
-            args += ["--params-file", params_file]
+        for path in (params_file, *extra_params):
+            if path:
+                args += ["--params-file", path]
         for k, v in self.parameters.items():
             args += ["-p", f"{k}:={_param_text(v)}"]
         if self.namespace:
@@ -59,12 +61,12 @@ class NodeSpec:
             args += ["-r", f"{src}:={dst}"]
         return args
 
-    def command(self, bin_dir: str | None, params_file: str | None) -> list[str]:
-        exe = shutil.which(self.executable, path=bin_dir) if bin_dir else None
-        exe = exe or shutil.which(self.executable) or self.executable
+    def command(self, params_file: str | None, extra_params: tuple[str, ...] = ()) -> list[str]:
+        """The command line, the executable found as `ros2 run` does (ament index first)."""
+        exe = find_executable(self.package, self.executable) or self.executable
         if self.executable == "record_bag":
             return [exe, *self.arguments]
-        return [exe, *self.arguments, *self.ros_args(params_file)]
+        return [exe, *self.arguments, *self.ros_args(params_file, extra_params)]
 
 
 def _param_text(value) -> str:
@@ -85,6 +87,38 @@ class Suite:
 
     def write_params_file(self, path: str | Path) -> None:
         write_params_file(path, self.parameters)
+
+    def with_arguments(self, namespace: str = "", use_sim_time: bool | None = None) -> Suite:
+        """The suite as the launch arguments ask: every node (and every params section
+        addressed by an absolute name) pushed under `namespace`, as launch_ros'
+        PushRosNamespace does; `use_sim_time` set on every node when given."""
+        ns = check_namespace(namespace)
+        nodes = []
+        for n in self.nodes:
+            params = dict(n.parameters)
+            if use_sim_time is not None and n.executable != "record_bag":
+                params["use_sim_time"] = bool(use_sim_time)
+            inner = n.namespace or ""
+            nodes.append(replace(n, namespace=(ns + inner) or None, parameters=params))
+        sections = {
+            (ns + name if name.startswith("/") and "*" not in name else name): values
+            for name, values in self.parameters.items()
+        }
+        return Suite(nodes, sections)
+
+
+def check_namespace(namespace: str) -> str:
+    """'' or an absolute namespace without a trailing '/'; ValueError with the reason."""
+    ns = (namespace or "").rstrip("/")
+    if ns and (
+        not ns.startswith("/")
+        or not all(
+            part and (part[0].isalpha() or part[0] == "_") and part.replace("_", "a").isalnum()
+            for part in ns[1:].split("/")
+        )
+    ):
+        raise ValueError(f"namespace '{namespace}' is not an absolute ROS name like /rig")
+    return ns
 
 
 def load_suite(path: str | Path) -> Suite:

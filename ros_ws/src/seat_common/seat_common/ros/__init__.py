@@ -4,6 +4,7 @@ validate/apply parameter callbacks, diagnostics and the Jazzy main() pattern."""
 
 from __future__ import annotations
 
+import signal
 import sys
 from collections.abc import Callable, Iterable, Mapping
 
@@ -95,16 +96,26 @@ def stage_parameters(current: dict, parameters: list[Parameter], validate: Calla
     return staged, SetParametersResult(successful=True)
 
 
+def status_name(node: Node, task: str) -> str:
+    """`<fully qualified node name>: <task>` (diagnostic_updater's "node: task"), unique per
+    node, so diagnostic_aggregator and rqt_robot_monitor keep /seat_a and /seat_b apart."""
+    return f"{node.get_fully_qualified_name()}: {task}"
+
+
 def diagnostic_array(
-    node: Node, name: str, level: int, message: str, values: dict
+    node: Node, task: str, level: int, message: str, values: dict, stamp=None
 ) -> DiagnosticArray:
-    """One DiagnosticStatus (every value as a KeyValue string) stamped with the node clock."""
+    """One DiagnosticStatus named `status_name(node, task)` (every value as a KeyValue
+    string), stamped `stamp` (builtin_interfaces/Time) or else with the node clock."""
     status = DiagnosticStatus(
-        name=name, hardware_id=node.get_fully_qualified_name(), level=level, message=message
+        name=status_name(node, task),
+        hardware_id=node.get_fully_qualified_name(),
+        level=level,
+        message=message,
     )
     status.values = [KeyValue(key=str(k), value=str(v)) for k, v in values.items()]
     msg = DiagnosticArray(status=[status])
-    msg.header.stamp = node.get_clock().now().to_msg()
+    msg.header.stamp = stamp if stamp is not None else node.get_clock().now().to_msg()
     return msg
 
 
@@ -112,7 +123,18 @@ def run_node(
     node_name: str, make_node: Callable[[], Node], args=None, executor_factory=None
 ) -> int:
     """Jazzy main(): init, build the node (a bad --ros-args value is one line and exit 1),
-    spin until Ctrl-C or external shutdown, clean up."""
+    spin until Ctrl-C or external shutdown, clean up. The first SIGINT/SIGTERM ends the
+    spin; later ones (a terminal's Ctrl-C reaches launch and every node, then launch sends
+    its own) are ignored during the clean-up, so the node exits 0 without a traceback."""
+    try:
+        return _run_node(node_name, make_node, args, executor_factory)
+    except KeyboardInterrupt:  # a second Ctrl-C before the clean-up began: stopping anyway
+        _ignore_stop_signals()
+        rclpy.try_shutdown()
+        return 0
+
+
+def _run_node(node_name, make_node, args, executor_factory) -> int:
     rclpy.init(args=args)
     node = None
     try:
@@ -134,10 +156,17 @@ def run_node(
             raise
         # Ctrl-C shut the context down in the middle of a callback (a publish fails): done
     finally:
+        _ignore_stop_signals()
         if node is not None:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def _ignore_stop_signals() -> None:
+    """From here on the process is stopping: a repeated SIGINT/SIGTERM changes nothing."""
+    for signum in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(signum, signal.SIG_IGN)
 
 
 def spec_parameter_table(specs: Mapping[str, SettingSpec]) -> dict[str, tuple]:
