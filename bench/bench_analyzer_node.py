@@ -56,7 +56,7 @@ from std_msgs.msg import Float64MultiArray  # noqa: E402
 CLK_TCK = os.sysconf("SC_CLK_TCK")
 NS = "/bench"
 FLOOR, SEAT = f"{NS}/floor/imu", f"{NS}/cushion/imu"
-ANALYZER_STATUS = "seat_analysis: analyzer"
+ANALYZER_STATUS = f"{NS}/analyzer: analyzer"  # seat_common.ros.status_name
 BARE_STATUS = "bench: bare"
 G = 9.80665
 

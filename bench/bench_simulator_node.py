@@ -59,7 +59,7 @@ class Probe:
     def _diag(self, msg):
         for status in msg.status:
             values = {kv.key: kv.value for kv in status.values}
-            if status.name == "seat_sim: simulator" and "samples_published" in values:
+            if status.name == "/seat/simulator: simulator" and "samples_published" in values:
                 with self.lock:
                     self.published.append((time.monotonic(), int(values["samples_published"])))
 

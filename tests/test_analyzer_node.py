@@ -39,7 +39,7 @@ pytestmark = pytest.mark.ros
 
 BIN = Path(__file__).resolve().parents[1] / ".venv" / "bin"
 ANALYZER, SIMULATOR = str(BIN / "analyzer"), str(BIN / "simulator")
-STATUS = "seat_analysis: analyzer"
+STATUS = "analyzer"  # the status is "<node>: analyzer"
 RATE, SPEED = 100.0, 10.0
 METRIC_KEYS = {
     "resonance_frequency_hz",
@@ -106,7 +106,7 @@ class Probe(GraphProbe):
 
     def _diag(self, msg):
         for s in msg.status:
-            if s.name == STATUS and s.hardware_id == f"{self.ns}/analyzer":
+            if s.name == f"{self.ns}/analyzer: {STATUS}" and s.hardware_id == f"{self.ns}/analyzer":
                 self._add("diag", (s.level, s.message, {kv.key: kv.value for kv in s.values}))
 
     def last_diag(self):

@@ -37,7 +37,7 @@ pytestmark = pytest.mark.ros
 
 BIN = Path(__file__).resolve().parents[1] / ".venv" / "bin"
 NS = "/seat"
-STATUS = "seat_optimizer: optimizer"
+STATUS = f"{NS}/optimizer: optimizer"  # "<fully qualified node name>: optimizer"
 SMALL = {
     "samples": 12,
     "ga_population": 10,

@@ -172,7 +172,7 @@ def test_an_excitation_declared_here_is_a_simulator_parameter(tmp_path):
         "-p",
         "rate:=200.0",
     )
-    probe = diagnostics_probe("seat_sim: simulator")
+    probe = diagnostics_probe("/seat/simulator: simulator")
     try:
         req = DescribeParameters.Request(names=["square_level_mps2", "frequency"])
         found = probe.call(DescribeParameters, "/seat/simulator/describe_parameters", req, 60.0)
@@ -249,7 +249,7 @@ def test_metrics_declared_here_reach_the_analyzer_diagnostics():
         "-p",
         "excitation:=random",
     )
-    probe = diagnostics_probe("seat_analysis: analyzer")
+    probe = diagnostics_probe("/seat/analyzer: analyzer")
     try:
         req = DescribeParameters.Request(names=["seat_db_reference"])
         answer = probe.call(DescribeParameters, "/seat/analyzer/describe_parameters", req, 60.0)

@@ -126,7 +126,7 @@ def statuses(data):
         (s.level, s.message, {kv.key: kv.value for kv in s.values})
         for m in data["diag"]
         for s in m.status
-        if s.name == "seat_sim: simulator"
+        if s.name == f"{s.hardware_id}: simulator"
     ]
 
 

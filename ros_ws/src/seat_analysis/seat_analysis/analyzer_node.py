@@ -50,7 +50,7 @@ from .ingest import STREAMS
 from .node_settings import NODE_SETTINGS, check_node_settings
 
 NODE_NAME = "analyzer"
-STATUS_NAME = "seat_analysis: analyzer"
+STATUS_TASK = "analyzer"  # status "<node>: analyzer"
 ROWS = ("frequency_hz", "magnitude", "phase_rad", "coherence")
 
 MESSAGE_TYPES = {  # message_type -> (type, field holding the acceleration vector)
@@ -475,7 +475,7 @@ class AnalyzerNode(Node):
         ages = {s: 0.0 if t is None else max(0.0, now - t) for s, t in self._last_input.items()}
         level, message = self._level(res, ages)
         self._pub_diag.publish(
-            diagnostic_array(self, STATUS_NAME, level, message, self.diagnostic_values(res, ages))
+            diagnostic_array(self, STATUS_TASK, level, message, self.diagnostic_values(res, ages))
         )
 
 

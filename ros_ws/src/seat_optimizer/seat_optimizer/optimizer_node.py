@@ -48,7 +48,7 @@ from .result_messages import (
 from .set_parameters import ParameterPusher
 
 NODE_NAME = "optimizer"
-STATUS_NAME = "seat_optimizer: optimizer"
+STATUS_TASK = "optimizer"  # status "<node>: optimizer"
 PROGRESS_TOPIC = "optimizer/progress"
 RESULT_TOPIC = "optimizer/result"
 FRONT_TOPIC = "optimizer/pareto_front"
@@ -336,7 +336,7 @@ class OptimizerNode(Node):
             self._pub_progress,
             diagnostic_array(
                 self,
-                STATUS_NAME,
+                STATUS_TASK,
                 level,
                 message,
                 {
@@ -477,7 +477,7 @@ class OptimizerNode(Node):
         if not self.context.ok():
             return
         level, message, values = self.diagnostic_values()
-        self._publish(self._pub_diag, diagnostic_array(self, STATUS_NAME, level, message, values))
+        self._publish(self._pub_diag, diagnostic_array(self, STATUS_TASK, level, message, values))
 
     def destroy_node(self):
         # a run in progress stops at its next poll; let it answer before the handles go

@@ -7,12 +7,13 @@ validates changes with the same core checks, and turns each batch
 of samples into messages.
 
 Topics (relative to the node namespace, default /seat), sensor-data QoS (best effort,
-volatile, keep last HISTORY_DEPTH so a whole batch fits):
-  floor/imu, cushion/imu   sensor_msgs/Imu, REP 145 (+9.80665 m/s^2 on z, orientation unknown)
+volatile, keep last HISTORY_DEPTH so a whole batch fits; qos_overrides.* parameters):
+  floor/imu, cushion/imu   sensor_msgs/Imu, REP 145 (+9.80665 m/s^2 on z; orientation and
+                           angular velocity not given: their covariance[0] is -1)
   joint_states             sensor_msgs/JointState: suspension, cushion (deflection [m],
                            velocity [m/s], force [N], compression positive)
   excitation/frequency     std_msgs/Float64 [Hz], once per tick (latest value; none when NaN)
-  /diagnostics             diagnostic_msgs/DiagnosticArray, 1 Hz, status "seat_sim: simulator"
+  /diagnostics             diagnostic_msgs/DiagnosticArray, 1 Hz, status "<node>: simulator"
   /clock                   rosgraph_msgs/Clock, only while realtime is false
 
 Services (node-private: ~/reset, ~/start, ~/stop, std_srvs/Trigger): reset restarts the
@@ -20,9 +21,11 @@ excitation and the model from rest; stop pauses; start resumes.
 
 Timing: sample k of a run carries the stamp t0 + k/rate, t0 the node clock when the run
 (re)started. Every tick publishes the samples due by then, (now - t0) * rate, in one batch,
-so the count follows the clock without accumulating timer jitter. With realtime false the
-run advances speed_factor times faster than the clock and the stamps are the simulated time,
-which is also published on /clock.
+so the count follows the clock without accumulating timer jitter: a subscriber needs a
+depth of at least rate * tick_period (tick_period = 1/rate: one sample per tick). With
+realtime false the run advances speed_factor times faster than the steady clock, and the
+stamps (samples, /diagnostics) are the simulated time, also published on /clock (so
+use_sim_time works with it). docs/ros_install.md.
 
 Live parameter changes (validated first, refused with the core's reason):
   seat parameters   applied to the running model (state kept: the next tick uses them);
@@ -49,9 +52,12 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rcl_interfaces.msg import (
     SetParametersResult,
 )
+from rclpy.clock import Clock as RosClock
+from rclpy.clock import ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rclpy.qos_overriding_options import QoSOverridingOptions
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Float64
@@ -72,7 +78,7 @@ from . import model, simulation
 from .params import PARAM_SPECS, SeatParams, params_from_mapping
 
 NODE_NAME = "simulator"
-STATUS_NAME = "seat_sim: simulator"
+STATUS_TASK = "simulator"  # status "<node>: simulator"
 HISTORY_DEPTH = simulation.HISTORY_DEPTH
 _NS = 1_000_000_000
 
@@ -110,10 +116,17 @@ class SimulatorNode(Node):
             reliability=qos_profile_sensor_data.reliability,
             durability=qos_profile_sensor_data.durability,
         )
-        self._pub_floor = self.create_publisher(Imu, topics.FLOOR_TOPIC, qos)
-        self._pub_cushion = self.create_publisher(Imu, topics.CUSHION_TOPIC, qos)
-        self._pub_joints = self.create_publisher(JointState, topics.JOINTS_TOPIC, qos)
-        self._pub_freq = self.create_publisher(Float64, topics.FREQUENCY_TOPIC, qos)
+        # qos_overrides.<topic>.publisher.{history,depth,reliability} (read-only parameters)
+        overrides = QoSOverridingOptions.with_default_policies()
+        self._pub_floor, self._pub_cushion, self._pub_joints, self._pub_freq = (
+            self.create_publisher(msg_type, topic, qos, qos_overriding_options=overrides)
+            for msg_type, topic in (
+                (Imu, topics.FLOOR_TOPIC),
+                (Imu, topics.CUSHION_TOPIC),
+                (JointState, topics.JOINTS_TOPIC),
+                (Float64, topics.FREQUENCY_TOPIC),
+            )
+        )
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._pub_clock = None
         self._msgs = self._make_messages()
@@ -132,13 +145,16 @@ class SimulatorNode(Node):
         self._frequency = math.nan
         self._rms = simulation.RollingRms(int(round(self._rate)))
         self._travel = 0.0
+        # Timers and faster-than-real-time pacing run on the steady clock: with use_sim_time
+        # and realtime false the node is its own /clock and must not wait for it.
+        self._steady = RosClock(clock_type=ClockType.STEADY_TIME)
         self._stamp_origin = (0, 0)  # (stamp [ns] of sample index, that index)
         self._next_stamp_ns = 0  # stamp after the last published sample
         self._anchor(rebase_stamps=True)
         self._staged: _Plan | None = None
 
-        self._timer = self.create_timer(plan.values["tick_period"], self._on_tick)
-        self.create_timer(1.0, self._publish_diagnostics)
+        self._timer = self._steady_timer(plan.values["tick_period"], self._on_tick)
+        self._steady_timer(1.0, self._publish_diagnostics)
         watch_parameters(
             self, self._double_params, self._on_set_parameters, self._on_parameters_set
         )
@@ -195,7 +211,7 @@ class SimulatorNode(Node):
             self._anchor(rebase_stamps=False)
         if old["tick_period"] != plan.values["tick_period"]:
             self.destroy_timer(self._timer)
-            self._timer = self.create_timer(plan.values["tick_period"], self._on_tick)
+            self._timer = self._steady_timer(plan.values["tick_period"], self._on_tick)
         self._update_clock_publisher()
         self.get_logger().info(
             "parameters set: " + ", ".join(f"{p.name}={p.value}" for p in parameters)
@@ -210,8 +226,19 @@ class SimulatorNode(Node):
             self._pub_clock = self.create_publisher(Clock, "/clock", 10)
 
     # ------------------------------------------------------------------ pacing
+    def _steady_timer(self, period: float, callback):
+        return self.create_timer(period, callback, clock=self._steady)
+
     def _now_ns(self) -> int:
-        return self.get_clock().now().nanoseconds
+        """The pacing clock: the node clock in real time (ROS time, /clock with
+        use_sim_time), the steady clock when the node runs faster and is the clock."""
+        clock = self.get_clock() if self._realtime else self._steady
+        return clock.now().nanoseconds
+
+    def _sim_now_ns(self) -> int:
+        """Sim time: the stamp of the next sample of the run."""
+        t0, k0 = self._stamp_origin
+        return t0 + int(round((self._k - k0) * _NS / self._rate))
 
     def _pace(self) -> float:
         """Samples per second of clock time."""
@@ -219,10 +246,10 @@ class SimulatorNode(Node):
 
     def _anchor(self, rebase_stamps: bool) -> None:
         """Count samples due from now on; in real time also restart the stamps at now."""
-        now = self._now_ns()
-        self._wall_origin = (now, self._k)
+        self._wall_origin = (self._now_ns(), self._k)
         if rebase_stamps or self._realtime:
             # faster than real time the stamps are the sim time of /clock: never step back
+            now = self.get_clock().now().nanoseconds
             start = now if self._realtime else max(now, self._next_stamp_ns)
             self._stamp_origin = (start, self._k)
 
@@ -244,7 +271,8 @@ class SimulatorNode(Node):
         imus = []
         for _ in range(2):
             m = Imu()
-            m.orientation_covariance[0] = -1.0  # orientation unknown
+            m.orientation_covariance[0] = -1.0  # no orientation estimate (sensor_msgs/Imu)
+            m.angular_velocity_covariance[0] = -1.0  # no gyro: angular velocity not given
             m.orientation.w = 1.0
             imus.append(m)
         js = JointState(name=list(topics.JOINT_NAMES))
@@ -375,6 +403,14 @@ class SimulatorNode(Node):
             level, message = DiagnosticStatus.ERROR, f"halted: {self._halted}"
         elif not self._running:
             level, message = DiagnosticStatus.OK, "stopped"
+        elif self._realtime and self.get_clock().now().nanoseconds == 0:
+            level, message = (
+                DiagnosticStatus.WARN,
+                (
+                    "waiting for /clock: use_sim_time with realtime true follows another node's "
+                    "clock (set realtime false to run self-clocked)"
+                ),
+            )
         elif self._realtime and behind_s > 2 * self._values_now["tick_period"] + 0.05:
             level, message = DiagnosticStatus.WARN, f"{behind_s:.3f} s behind real time"
         elif self._source.finished:
@@ -398,7 +434,9 @@ class SimulatorNode(Node):
             "backlog_skips": self._backlog_drops,
             "state": "halted" if self._halted else ("running" if self._running else "stopped"),
         }
-        self._pub_diag.publish(diagnostic_array(self, STATUS_NAME, level, message, values))
+        # faster than real time the node is the clock: its diagnostics carry the sim time
+        stamp = None if self._realtime else self._stamp_msg(self._sim_now_ns())
+        self._pub_diag.publish(diagnostic_array(self, STATUS_TASK, level, message, values, stamp))
 
 
 def main(args=None) -> int:
