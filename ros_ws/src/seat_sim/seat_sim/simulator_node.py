@@ -110,16 +110,18 @@ class SimulatorNode(Node):
         self._values_now = plan.values
         self._rate = plan.values["rate"]
 
-        qos = QoSProfile(
-            depth=HISTORY_DEPTH,
-            history=qos_profile_sensor_data.history,
-            reliability=qos_profile_sensor_data.reliability,
-            durability=qos_profile_sensor_data.durability,
-        )
+        def qos():  # one profile each: rclpy writes a topic's overrides into the one passed
+            return QoSProfile(
+                depth=HISTORY_DEPTH,
+                history=qos_profile_sensor_data.history,
+                reliability=qos_profile_sensor_data.reliability,
+                durability=qos_profile_sensor_data.durability,
+            )
+
         # qos_overrides.<topic>.publisher.{history,depth,reliability} (read-only parameters)
         overrides = QoSOverridingOptions.with_default_policies()
         self._pub_floor, self._pub_cushion, self._pub_joints, self._pub_freq = (
-            self.create_publisher(msg_type, topic, qos, qos_overriding_options=overrides)
+            self.create_publisher(msg_type, topic, qos(), qos_overriding_options=overrides)
             for msg_type, topic in (
                 (Imu, topics.FLOOR_TOPIC),
                 (Imu, topics.CUSHION_TOPIC),
