@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import scipy.integrate
 import scipy.signal
 
 from .weighting import (
@@ -235,10 +236,10 @@ def seat_value_from_spectra(f, G_ff, H, kind: str = "Wk") -> float:
     if not np.all(np.isfinite(T)):
         raise ValueError("H must be finite")
     w2 = weighting_factor(kind, f) ** 2
-    den = np.trapezoid(G * w2, f)
+    den = scipy.integrate.trapezoid(G * w2, f)
     if den <= 0:
         return float("nan")
-    return float(np.sqrt(np.trapezoid(G * T**2 * w2, f) / den))
+    return float(np.sqrt(scipy.integrate.trapezoid(G * T**2 * w2, f) / den))
 
 
 class WeightedStreams:

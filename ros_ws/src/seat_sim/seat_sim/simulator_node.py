@@ -147,9 +147,10 @@ class SimulatorNode(Node):
         self._frequency = math.nan
         self._rms = simulation.RollingRms(int(round(self._rate)))
         self._travel = 0.0
-        # Timers and faster-than-real-time pacing run on the steady clock: with use_sim_time
-        # and realtime false the node is its own /clock and must not wait for it.
+        # Faster than real time the pacing runs on the steady clock, and with use_sim_time
+        # so do the timers: the node is its own /clock and must not wait for it.
         self._steady = RosClock(clock_type=ClockType.STEADY_TIME)
+        self._timer_clock = self._steady if self.get_parameter("use_sim_time").value else None
         self._stamp_origin = (0, 0)  # (stamp [ns] of sample index, that index)
         self._next_stamp_ns = 0  # stamp after the last published sample
         self._anchor(rebase_stamps=True)
@@ -229,7 +230,7 @@ class SimulatorNode(Node):
 
     # ------------------------------------------------------------------ pacing
     def _steady_timer(self, period: float, callback):
-        return self.create_timer(period, callback, clock=self._steady)
+        return self.create_timer(period, callback, clock=self._timer_clock)
 
     def _now_ns(self) -> int:
         """The pacing clock: the node clock in real time (ROS time, /clock with
