@@ -855,7 +855,7 @@ def test_play_remap_topics_offset_rate_clock_restamp_latched(graph, procs, tmp_p
     bag = small_bag(tmp_path / "opts", n=300, rate=100.0, stamp_offset_ns=offset)
     imu = graph.collect_received(Imu, "/o/imu", SENSOR)  # DDS arrival: no executor backlog
     orig = graph.collect(Imu, "/t/imu", SENSOR)
-    clock = graph.collect(Clock, "/clock", QoSProfile(depth=1000))
+    clock = graph.collect(Clock, "/clock", SENSOR)  # ClockQoS is best effort
     early = graph.collect(String, "/t/latched", QoSProfile(depth=10))  # volatile, from the start
     proc = procs.start(
         PLAY_BAG,

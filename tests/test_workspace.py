@@ -19,7 +19,7 @@ INTERFACE_EXECUTABLES = {
     "seat_sim": {"simulator", "simulate", "calibrate"},
     "seat_analysis": {"analyzer", "analyze_bag"},
     "seat_optimizer": {"optimizer", "optimize"},
-    "seat_bringup": {"record_bag", "play_bag", "demo", "bringup"},
+    "seat_bringup": {"record_bag", "play_bag", "bag_info", "demo", "bringup"},
 }
 
 

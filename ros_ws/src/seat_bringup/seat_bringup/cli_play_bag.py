@@ -27,6 +27,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from dataclasses import replace
 
 from seat_common.bag import BagError, open_bag
 from seat_common.cli import (
@@ -40,7 +41,8 @@ from seat_common.cli import (
 )
 
 from . import player
-from .recorder import import_message_class
+from .qos_overrides import load_qos_overrides
+from .recorder import TopicSelection, import_message_class
 
 PROG = "play_bag"
 NODE_NAME = "play_bag"
@@ -55,11 +57,24 @@ def build_parser() -> CliParser:
     p.add_argument("bag", help="bag directory (or a .mcap/.db3 file)")
     p.add_argument("--topics", nargs="+", metavar="TOPIC", help="play only these topics")
     p.add_argument(
+        "-e", "--regex", metavar="REGEX", help="play the topics matching REGEX (and --topics)"
+    )
+    p.add_argument(
+        "-x", "--exclude-regex", metavar="REGEX", help="do not play topics matching REGEX"
+    )
+    p.add_argument(
+        "-m",
         "--remap",
-        action="append",
+        action="extend",
+        nargs="+",
         default=[],
         metavar="FROM:=TO",
-        help="publish bag topic FROM as TO (repeatable)",
+        help="publish bag topic FROM as TO (several, repeatable)",
+    )
+    p.add_argument(
+        "--qos-profile-overrides-path",
+        metavar="FILE",
+        help="YAML: topic -> QoS profile of its publisher (as ros2 bag play)",
     )
     p.add_argument(
         "-r",
@@ -92,6 +107,7 @@ def build_parser() -> CliParser:
         help="set header stamps to the publish time (system time, or the /clock time with --clock)",
     )
     p.add_argument(
+        "-d",
         "--delay",
         type=number_type(0.0),
         default=0.0,
@@ -134,6 +150,23 @@ def main(argv: list[str] | None = None) -> int:
         outputs.discard()
 
 
+def _topics(reader, args) -> list[str] | None:
+    """--topics, widened by -e and narrowed by -x as ros2 bag play does (None: all)."""
+    if not (args.regex or args.exclude_regex):
+        return args.topics
+    selection = TopicSelection(
+        args.topics or (),
+        all_topics=not (args.topics or args.regex),
+        regex=args.regex,
+        exclude=args.exclude_regex,
+        include_hidden=True,
+    )
+    chosen = [t for t in reader.topics if selection.matches(t)]
+    if not chosen:
+        raise ValueError("no topic of the bag is selected by --topics, -e and -x")
+    return chosen
+
+
 def _main(args, ros_args, stop: StopFlag, outputs: StagedOutputs) -> int:
     try:
         reader = open_bag(args.bag)
@@ -142,7 +175,9 @@ def _main(args, ros_args, stop: StopFlag, outputs: StagedOutputs) -> int:
         return print_error(PROG, str(exc))
     try:
         try:
-            plans = player.plan_topics(reader, args.topics, args.remap, args.qos_depth)
+            plans = player.plan_topics(reader, _topics(reader, args), args.remap, args.qos_depth)
+            overrides = load_qos_overrides(args.qos_profile_overrides_path)
+            plans = [replace(p, qos=overrides.get(p.topic, p.qos)) for p in plans]
             classes = []
             for plan in plans:
                 classes.append(import_message_class(plan.msgtype))
@@ -188,8 +223,9 @@ def _play(engine: player.Player, plans, classes, args, ros_args, stop, outputs) 
         ]
         clock_pub = None
         if args.clock:
+            # rosbag2's /clock: rclcpp::ClockQoS (keep last 1, best effort)
             clock_pub = node.create_publisher(
-                Clock, "/clock", QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+                Clock, "/clock", QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT)
             )
         for plan in plans:
             node.get_logger().info(

@@ -46,6 +46,7 @@ from seat_common.cli import (
 )
 
 from . import recorder
+from .qos_overrides import load_qos_overrides
 
 PROG = "record_bag"
 
@@ -63,6 +64,14 @@ def build_parser() -> CliParser:
         nargs="*",
         metavar="TOPIC",
         help="topics to record (default: the suite's topics and /diagnostics)",
+    )
+    sel.add_argument(
+        "--topics",
+        nargs="+",
+        default=[],
+        dest="topics_option",
+        metavar="TOPIC",
+        help="topics to record (ros2 bag's spelling of the positional TOPICs)",
     )
     sel.add_argument("-a", "--all", action="store_true", help="record every topic")
     sel.add_argument("-e", "--regex", metavar="REGEX", help="record topics matching REGEX")
@@ -101,6 +110,22 @@ def build_parser() -> CliParser:
         help="zstd: MCAP chunk compression / sqlite3 per-message (default none)",
     )
     out.add_argument(
+        "--compression-mode",
+        choices=("none", "message", "file"),
+        help="rosbag2's compression mode (with --compression-format zstd)",
+    )
+    out.add_argument(
+        "--compression-format",
+        choices=("zstd",),
+        help="rosbag2's compression format (with --compression-mode)",
+    )
+    out.add_argument(
+        "--storage-preset-profile",
+        choices=tuple(STORAGE_PRESETS),
+        help="mcap: none, zstd_fast or zstd_small (zstd chunk compression); sqlite3: none",
+    )
+    out.add_argument(
+        "-b",
         "--max-bag-size",
         type=number_type(0, integer=True),
         default=0,
@@ -108,6 +133,7 @@ def build_parser() -> CliParser:
         help="split when a file reaches BYTES (0 = never; at least 131072)",
     )
     out.add_argument(
+        "-d",
         "--max-bag-duration",
         type=number_type(0.0),
         default=0.0,
@@ -132,6 +158,11 @@ def build_parser() -> CliParser:
         default=0.25,
         metavar="S",
         help="re-scan the graph for new topics this often (default 0.25)",
+    )
+    run.add_argument(
+        "--qos-profile-overrides-path",
+        metavar="FILE",
+        help="YAML: topic -> QoS profile of the subscription (as ros2 bag record)",
     )
     run.add_argument(
         "--qos-depth",
@@ -162,6 +193,33 @@ def _reindex(path: str) -> int:
     return 0
 
 
+# --storage-preset-profile -> the bag layer's compression (None: the preset is not for it)
+STORAGE_PRESETS = {"none": None, "zstd_fast": "zstd", "zstd_small": "zstd"}
+
+
+def _compression(args) -> str:
+    """The bag layer's compression from --compression or ros2 bag's spellings (mode +
+    format, storage preset); ValueError when they disagree."""
+    chosen = {"--compression": args.compression} if args.compression != "none" else {}
+    mode, fmt = args.compression_mode, args.compression_format
+    if (mode not in (None, "none")) != (fmt is not None):
+        raise ValueError(
+            "--compression-mode message|file and --compression-format zstd go together"
+        )
+    if fmt is not None:
+        chosen["--compression-mode"] = f"zstd-{mode}"
+    preset = args.storage_preset_profile
+    if preset not in (None, "none"):
+        if args.storage != "mcap":
+            raise ValueError(
+                f"storage preset '{preset}' is an mcap preset (storage {args.storage})"
+            )
+        chosen["--storage-preset-profile"] = STORAGE_PRESETS[preset]
+    if len(set(chosen.values())) > 1:
+        raise ValueError(f"{' and '.join(chosen)} ask for different compressions")
+    return next(iter(chosen.values()), "none")
+
+
 def main(argv: list[str] | None = None) -> int:
     argv, ros_args = split_ros_args(argv)
     parser = build_parser()
@@ -172,6 +230,9 @@ def main(argv: list[str] | None = None) -> int:
             parser.error("--reindex takes only the bag")
         return _reindex(args.reindex)
     try:
+        args.topics = [*args.topics, *args.topics_option]
+        compression = _compression(args)
+        args.qos_overrides = load_qos_overrides(args.qos_profile_overrides_path)
         topics = args.topics or (
             [] if (args.all or args.regex) else recorder.default_topics(args.namespace)
         )
@@ -186,7 +247,7 @@ def main(argv: list[str] | None = None) -> int:
         bag = RecordingBag(
             args.output or recorder.default_bag_name(),
             storage=args.storage,
-            compression=args.compression,
+            compression=compression,
             split=split,
             overwrite=args.overwrite,
             flush_interval_s=args.flush_interval,
@@ -237,6 +298,7 @@ def _record(bag, selection, args, ros_args, stop: StopFlag) -> int:
                 selection,
                 discovery_interval=args.discovery_interval,
                 qos_depth=args.qos_depth,
+                qos_overrides=args.qos_overrides,
             )
         except Exception as exc:  # bad --ros-args, rmw failure: nothing recorded yet
             bag.abort()

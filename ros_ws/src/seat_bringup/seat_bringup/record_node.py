@@ -121,11 +121,13 @@ class Recorder:
         *,
         discovery_interval: float = 0.25,
         qos_depth: int = 1000,
+        qos_overrides: dict[str, QosSpec] | None = None,
     ) -> None:
         self.node = node
         self.bag = bag
         self.selection = selection
         self.qos_depth = int(qos_depth)
+        self.qos_overrides = dict(qos_overrides or {})  # topic -> the subscription's QoS
         self.recorded: dict[str, _Recorded] = {}
         self.skipped: set[str] = set()
         self.received: dict[str, int] = {}
@@ -161,8 +163,11 @@ class Recorder:
             if warning:
                 log.warning(warning)
             self.received[topic] = 0
-            self._subscribe(topic, msgtype, msg_class, subscription_qos(offers, self.qos_depth))
+            request = self.qos_overrides.get(topic) or subscription_qos(offers, self.qos_depth)
+            self._subscribe(topic, msgtype, msg_class, request)
         for topic, rec in list(self.recorded.items()):
+            if topic in self.qos_overrides:
+                continue  # the user's QoS, as ros2 bag keeps it
             offers = self._offers(topic)
             if any(not qos_compatible(rec.request, o) for o in offers):
                 request = subscription_qos(offers, self.qos_depth)
