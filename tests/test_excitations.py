@@ -4,7 +4,7 @@ import math
 
 import numpy as np
 import pytest
-from scipy import signal
+from scipy import integrate, signal
 
 from seat_sim.excitations import (
     EXCITATION_KINDS,
@@ -334,7 +334,7 @@ def test_iso7096_generator_is_exact(em_class):
     chain = np.vstack([exc._sos, exc._aa_sos])
     variance = exc._sigma**2 * sos_noise_gain(chain)
     grid = np.linspace(0.0, fs / 2, 100_001)
-    assert variance == pytest.approx(np.trapezoid(_generator_psd(exc, grid), grid), rel=1e-5)
+    assert variance == pytest.approx(integrate.trapezoid(_generator_psd(exc, grid), grid), rel=1e-5)
     # the anti-alias low-pass at 0.4 fs removes the target's tail above it (EM5: 1 %)
     assert variance == pytest.approx(iso7096_spectrum_rms(em_class, (0.0, 0.4 * fs)) ** 2, rel=0.01)
     assert exc.spectrum_band_rms_mps2 == pytest.approx(iso7096_spectrum_rms(em_class))

@@ -9,7 +9,8 @@ import pytest
 
 pytestmark = pytest.mark.unit
 
-SRC = Path(__file__).resolve().parents[1] / "ros_ws/src"
+REPO = Path(__file__).resolve().parents[1]
+SRC = REPO / "ros_ws/src"
 # names new in NumPy 2.0 (the array-API aliases and additions); none exists in numpy 1.26
 NUMPY2_ONLY = {
     "trapezoid", "concat", "permute_dims", "unique_values", "unique_counts",
@@ -19,7 +20,9 @@ NUMPY2_ONLY = {
     "acosh", "asinh", "atanh", "atan2",
 }  # fmt: skip
 NUMPY2_LINALG_ONLY = {"matrix_norm", "vector_norm", "vecdot", "matrix_transpose", "svdvals"}
-SCIPY_NEWER_ONLY = {"ShortTimeFFT", "cumulative_simpson", "make_smoothing_spline_tr"}
+SCIPY_NEWER_ONLY = {"ShortTimeFFT", "cumulative_simpson"}
+# scipy.stats.qmc engines take `rng=` from SciPy 1.15 on only (`seed=` before)
+QMC_ENGINES = {"LatinHypercube", "Sobol", "Halton", "PoissonDisk", "MultinomialQMC"}
 
 
 def _dotted(node) -> str:
@@ -52,6 +55,12 @@ def offending_names(tree: ast.AST) -> list[str]:
                     bad.append(".".join(dotted))
             if dotted[-1] in SCIPY_NEWER_ONLY:
                 bad.append(".".join(dotted))
+        elif (
+            isinstance(node, ast.Call)
+            and _dotted(node.func).split(".")[-1] in QMC_ENGINES
+            and any(k.arg == "rng" for k in node.keywords)
+        ):
+            bad.append(f"{_dotted(node.func)}(rng=...)")
         elif isinstance(node, ast.ImportFrom) and node.module:
             names = {a.name for a in node.names}
             if node.module == "numpy":
@@ -65,6 +74,7 @@ def test_the_check_finds_numpy2_only_names():
     code = "import numpy as np\nfrom scipy.signal import ShortTimeFFT\nnp.trapezoid(y)\n"
     assert sorted(offending_names(ast.parse(code))) == ["ShortTimeFFT", "np.trapezoid"]
     assert offending_names(ast.parse("import numpy\nnumpy.linalg.vector_norm(x)\n"))
+    assert offending_names(ast.parse("qmc.LatinHypercube(d=2, rng=g)\n"))
 
 
 @pytest.mark.parametrize("path", sorted(SRC.rglob("*.py")), ids=lambda p: str(p.relative_to(SRC)))

@@ -6,6 +6,7 @@ Designs are in the paper's units throughout this package; `to_si` converts to th
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import dataclass
 
 import numpy as np
@@ -75,7 +76,9 @@ class DesignSpace:
 
         if n < 1:
             raise ValueError(f"need at least one sample, got {n}")
-        return self.from_unit(qmc.LatinHypercube(d=self.n_var, rng=rng).random(n))
+        # the generator is `rng` from SciPy 1.15 on, `seed` before (apt's SciPy 1.11)
+        key = "rng" if "rng" in inspect.signature(qmc.LatinHypercube).parameters else "seed"
+        return self.from_unit(qmc.LatinHypercube(d=self.n_var, **{key: rng}).random(n))
 
 
 def to_si(x) -> np.ndarray:
