@@ -168,7 +168,8 @@ class SeatAnalysis:
 
     def result(self) -> AnalysisResult:
         """The result so far: counters, stream metrics, the transmissibility once the first
-        spectral segment is complete, and the pair metrics."""
+        spectral segment is complete (gaps shorter than a segment leave none), and the pair
+        metrics."""
         s = self.settings
         c = self._aligner.counters
         res = AnalysisResult(
@@ -185,16 +186,24 @@ class SeatAnalysis:
         res.floor = metrics.stream_values("floor", self._streams.metrics["floor"], s)
         res.seat = metrics.stream_values("seat", self._streams.metrics["seat"], s)
         if self._estimator.samples >= self._estimator.nperseg:
-            transmissibility.fill(res, self._estimator.result(), s, self._swept)
+            spectrum = self._estimator.result()
+            if spectrum.n_segments >= 1:  # Welch: one complete segment (gaps break them)
+                transmissibility.fill(res, spectrum, s, self._swept)
         metrics.fill_pairs(res, s)
         return res
 
-    def status(self, res: AnalysisResult) -> tuple[str, str]:
-        """(level, message) with level OK, WARN or ERROR for a result (the node adds STALE)."""
+    def assess(self, res: AnalysisResult, extra=()) -> tuple[str, str, list[str]]:
+        """(level, message, warnings), level OK, WARN or ERROR (the node adds STALE);
+        `extra` the caller's own warnings (several publishers on a topic)."""
         est = self._estimator
         progress = (est.samples, est.nperseg) if est is not None else (0, 0)
-        received = self._aligner.counters["received"]
-        return _status.status(res, self.settings, received, self._fs, progress)
+        counters = self._aligner.counters
+        return _status.assess(res, self.settings, counters, self._fs, progress, tuple(extra))
+
+    def status(self, res: AnalysisResult) -> tuple[str, str]:
+        """(level, message) of :meth:`assess`."""
+        level, message, _ = self.assess(res)
+        return level, message
 
 
 def analyze_records(
@@ -205,7 +214,7 @@ def analyze_records(
     settings: dict | None = None,
     excitation_frequency=None,
 ) -> AnalysisResult:
-    """Offline: the same pipeline over whole records (analyze_bag)."""
+    """Offline: the same pipeline over whole records (analyze_bag), assessed."""
     a = SeatAnalysis(settings)
     if excitation_frequency is not None:
         for f in np.asarray(excitation_frequency, float):
@@ -213,4 +222,6 @@ def analyze_records(
     a.push("floor", floor_stamps, floor_values)
     a.push("seat", seat_stamps, seat_values)
     a.process(final=True)
-    return a.result()
+    res = a.result()
+    res.status, res.status_message, res.warnings = a.assess(res)
+    return res

@@ -48,6 +48,7 @@ from .analysis import AnalysisResult, SeatAnalysis, analysis_settings, check_set
 from .diagnostics import fmt, result_values
 from .ingest import STREAMS
 from .node_settings import NODE_SETTINGS, check_node_settings
+from .status import rejections
 
 NODE_NAME = "analyzer"
 STATUS_NAME = "seat_analysis: analyzer"
@@ -59,6 +60,7 @@ MESSAGE_TYPES = {  # message_type -> (type, field holding the acceleration vecto
 }
 
 _RESUBSCRIBE_RESET = {"floor_topic", "seat_topic", "message_type", "axis"}
+MIXED_WARN_S = 10.0  # WARN this long after samples of several publishers were mixed
 
 
 def transmissibility_message(res: AnalysisResult) -> Float64MultiArray | None:
@@ -103,6 +105,9 @@ class AnalyzerNode(Node):
         self._idle_seen: tuple = ()  # received counts at the last change
         self._idle_since = 0.0  # steady time of the last change of the received counts
         self._flushed = True  # nothing to flush before the first input
+        self._sequence_steps = {s: 0 for s in STREAMS}  # steps back of sequence numbers
+        self._steps_seen = {s: 0 for s in STREAMS}
+        self._mixed_at = {s: -math.inf for s in STREAMS}
         self._restart_input_clock()
 
         self._pub_tr = self.create_publisher(Float64MultiArray, TRANSMISSIBILITY_TOPIC, 10)
@@ -221,13 +226,41 @@ class AnalyzerNode(Node):
         }
 
     def _input_callback(self, stream: str, value_of: Callable) -> Callable:
+        """push the sample; count the steps back of the writer's sequence number (each
+        publisher numbers its own messages: steps back mean several publishers' mixed)."""
         push = self._analysis.push_sample  # the analysis is replaced only with the callbacks
+        last = [-1]
+        steps = self._sequence_steps
 
-        def on_sample(msg) -> None:
+        def on_sample(msg, info) -> None:
             stamp = msg.header.stamp
             push(stream, stamp.sec + stamp.nanosec * 1e-9, value_of(msg))
+            seq = info.get("publication_sequence_number")
+            if seq is not None:
+                if seq <= last[0]:
+                    steps[stream] += 1
+                last[0] = seq
 
         return on_sample
+
+    def _mixed_publishers(self) -> list[str]:
+        """A warning per stream whose samples came from several publishers lately: the
+        sequence numbers stepped back more than once within a diagnostics period."""
+        now = time.monotonic()
+        out = []
+        for s in STREAMS:
+            n = self._sequence_steps[s]
+            if n - self._steps_seen[s] >= 2:
+                self._mixed_at[s] = now
+            self._steps_seen[s] = n
+            if now - self._mixed_at[s] <= MIXED_WARN_S:
+                topic = self._topic(s)
+                count = len(self.get_publishers_info_by_topic(topic))
+                out.append(
+                    f"samples of several publishers mixed on {topic} ({count} publishing, "
+                    f"sequence numbers stepped back {n} times)"
+                )
+        return out
 
     def _subscribe_excitation(self) -> None:
         if self._excitation_sub is not None:
@@ -281,18 +314,26 @@ class AnalyzerNode(Node):
         re-subscription): with use_sim_time the clock reads 0 until /clock arrives."""
         self._last_input: dict[str, float | None] = {s: None for s in STREAMS}
         self._seen = {s: 0 for s in STREAMS}
+        self._last_accepted: dict[str, float | None] = {s: None for s in STREAMS}
+        self._accepted_seen = {s: 0 for s in STREAMS}
 
     def _note_input(self) -> None:
         """The node-clock time of the newest change of each stream's received count."""
         now = self._now_s()
         if now <= 0.0:  # simulated time not started yet
             return
-        received = self._analysis.counters["received"]
+        counters = self._analysis.counters
+        received = counters["received"]
         for s in STREAMS:
             last = self._last_input[s]
             if received[s] != self._seen[s] or last is None or now < last:  # or time reset
                 self._seen[s] = received[s]
                 self._last_input[s] = now
+            accepted = received[s] - rejections(counters, s)[0]
+            last = self._last_accepted[s]
+            if accepted != self._accepted_seen[s] or last is None or now < last:
+                self._accepted_seen[s] = accepted
+                self._last_accepted[s] = now
 
     def _after_reset(self) -> None:
         self._result = None
@@ -412,7 +453,18 @@ class AnalyzerNode(Node):
     # ------------------------------------------------------------------ diagnostics
     def _level(self, res: AnalysisResult, ages: dict) -> tuple[int, str]:
         timeout = self._values_now["stale_timeout_s"]
-        received = self._analysis.counters["received"]
+        counters = self._analysis.counters
+        received = counters["received"]
+        now = self._now_s()
+        for s in STREAMS:  # samples arrive, but none is usable
+            t = self._last_accepted[s]
+            rejected_for = 0.0 if t is None else now - t
+            if ages[s] < timeout and rejected_for >= timeout:
+                _, why = rejections(counters, s)
+                return DiagnosticStatus.ERROR, (
+                    f"every sample on {self._topic(s)} ({s} stream) rejected for "
+                    f"{rejected_for:.1f} s ({why})"
+                )
         stale = [s for s in STREAMS if ages[s] >= timeout]
         if stale:
             silent = [s for s in stale if received[s] == 0]
@@ -432,7 +484,7 @@ class AnalyzerNode(Node):
         waiting = [self._topic(s) for s in STREAMS if received[s] == 0]
         if waiting:
             return DiagnosticStatus.OK, "waiting for the first samples on " + " and ".join(waiting)
-        level, message = self._analysis.status(res)
+        level, message, _ = self._analysis.assess(res, self._mixed_publishers())
         return {
             "OK": DiagnosticStatus.OK,
             "WARN": DiagnosticStatus.WARN,
@@ -462,6 +514,8 @@ class AnalyzerNode(Node):
                 "result_time_ms": self._last_update_ms,
                 "process_time_ms": self._last_process_ms,
                 "error": self._error or "none",
+                "sequence_steps_back_floor": self._sequence_steps["floor"],
+                "sequence_steps_back_seat": self._sequence_steps["seat"],
             }
         )
         return {k: fmt(x) for k, x in values.items()}

@@ -256,6 +256,9 @@ def analyse(data: BagData, settings: dict) -> analysis.AnalysisResult:
     except ValueError as exc:
         raise CliError(str(exc)) from None
     if not math.isfinite(res.sample_rate_hz):
+        rejected = status.detection_error(res.counters)
+        if rejected:
+            raise CliError(rejected)
         raise CliError(
             f"too few samples to analyse: {len(data.floor)} floor and "
             f"{len(data.seat)} seat messages are not enough to detect the rate "
@@ -263,9 +266,18 @@ def analyse(data: BagData, settings: dict) -> analysis.AnalysisResult:
         )
     if res.spectrum is None:
         need = 1.0 / settings["resolution_hz"]
+        have = res.samples / res.sample_rate_hz
+        pieces = int(res.counters.get("segments", 1))
+        if have >= need and pieces > 1:
+            raise CliError(
+                f"no continuous stretch of {need:g} s for one spectral segment at "
+                f"resolution_hz {settings['resolution_hz']:g}: gaps split the {have:.3g} s "
+                f"of aligned samples into {pieces} pieces ({'; '.join(res.warnings)}); "
+                "a coarser resolution_hz uses them"
+            )
         raise CliError(
             f"too few samples to analyse: {res.samples} aligned samples "
-            f"({res.samples / res.sample_rate_hz:.3g} s at {res.sample_rate_hz:g} "
+            f"({have:.3g} s at {res.sample_rate_hz:g} "
             f"Hz), one spectral segment at resolution_hz "
             f"{settings['resolution_hz']:g} needs {need:g} s"
         )
@@ -333,11 +345,8 @@ def summary_text(res: analysis.AnalysisResult, data: BagData, settings: dict, ba
         f"  low coherence  {res.low_coherence_bins} bins in the band below "
         f"{settings['coherence_threshold']:g}",
     ]
-    if not math.isfinite(res.peak_transmissibility):
-        found = ["no resonance found in the search band"]
-    else:
-        found = status.warnings(res, settings)
-    lines.extend(f"  WARNING        {w}" for w in found)
+    lines.append(f"  status         {res.status}: {res.status_message}")
+    lines.extend(f"  WARNING        {w}" for w in res.warnings)
     return "\n".join(lines)
 
 

@@ -22,7 +22,8 @@ class AnalysisResult:
     the pair metrics ``metrics`` and attributes (``res.seat_value``); NaN before data.
     ``peak_at_band_edge``: "low"/"high" when the largest |H| is the first/last usable bin of
     the search band (the resonance may lie outside it); ``search_band_hz``: the band
-    searched, within the part a sweep has covered so far.
+    searched, within the part a sweep has covered so far. ``status``, ``status_message``,
+    ``warnings``: SeatAnalysis.assess of the result (analyze_records fills them).
     """
 
     duration_s: float = 0.0
@@ -47,6 +48,9 @@ class AnalysisResult:
     low_coherence_bins: int = 0
     report: list = field(default_factory=list)
     counters: dict = field(default_factory=dict)
+    status: str = ""  # OK/WARN/ERROR as the analyzer's diagnostics ("" if not assessed)
+    status_message: str = ""
+    warnings: list = field(default_factory=list)  # what makes the result doubtful
 
     def __getattr__(self, name: str):
         """A pair metric by name (NaN until computed)."""
@@ -100,6 +104,9 @@ class AnalysisResult:
                 for r in self.report
             ],
             "counters": jsonable(self.counters),
+            "status": self.status or None,
+            "status_message": self.status_message,
+            "warnings": list(self.warnings),
         }
         clash = sorted(set(doc) & set(extras))
         if clash:

@@ -23,12 +23,14 @@ from .model import SimulationResult
 
 __all__ = [
     "HISTORY_DEPTH",
+    "MAX_TICK_SAMPLES",
     "ExcitationSource",
     "RollingRms",
     "RunStatistics",
     "all_finite",
     "build_source",
     "check_setting",
+    "check_tick",
     "default_settings",
     "excitation_arguments",
     "excitation_settings",
@@ -40,9 +42,11 @@ __all__ = [
 
 _NS = 1_000_000_000
 
-# Sensor-data QoS history depth: the largest batch the node publishes in one tick
-# (2000 Hz x 0.5 s), so a batch never overruns the writer's history.
+# Sensor-data QoS history depth: the largest batch the node publishes in one tick, so a
+# batch never overruns the writer's history. A tick's nominal batch (rate x tick_period) is
+# at most half of it, so a late tick catches up in one batch and nothing is dropped.
 HISTORY_DEPTH = 1000
+MAX_TICK_SAMPLES = HISTORY_DEPTH // 2
 
 
 _RATE = SettingSpec(
@@ -113,6 +117,17 @@ def run_settings() -> dict[str, SettingSpec]:
     loop = dataclasses.replace(_LOOP, kinds=kinds)
     head = {"rate": _RATE, "excitation": selector}
     return {**head, **table, "loop": loop, **{s.name: s for s in _NODE_SETTINGS}}
+
+
+def check_tick(rate_hz: float, tick_period_s: float) -> None:
+    """ValueError unless a tick's batch, rate x tick_period, fits MAX_TICK_SAMPLES."""
+    n = rate_hz * tick_period_s
+    if n > MAX_TICK_SAMPLES * (1 + 1e-12):
+        raise ValueError(
+            f"tick_period {tick_period_s:g} s at rate {rate_hz:g} Hz makes batches of "
+            f"{n:g} samples; at most {MAX_TICK_SAMPLES} fit (tick_period <= "
+            f"{MAX_TICK_SAMPLES / rate_hz:g} s at this rate)"
+        )
 
 
 def excitation_settings() -> tuple[str, ...]:

@@ -20,7 +20,9 @@ excitation and the model from rest; stop pauses; start resumes.
 
 Timing: sample k of a run carries the stamp t0 + k/rate, t0 the node clock when the run
 (re)started. Every tick publishes the samples due by then, (now - t0) * rate, in one batch,
-so the count follows the clock without accumulating timer jitter. With realtime false the
+so the count follows the clock without accumulating timer jitter. rate x tick_period is at
+most simulation.MAX_TICK_SAMPLES (refused otherwise), so a late tick catches up within the
+history depth; only a stall of over 1 s skips ahead (counted, WARN for SKIP_WARN_S). With realtime false the
 run advances speed_factor times faster than the clock and the stamps are the simulated time,
 which is also published on /clock.
 
@@ -75,6 +77,7 @@ NODE_NAME = "simulator"
 STATUS_NAME = "seat_sim: simulator"
 HISTORY_DEPTH = simulation.HISTORY_DEPTH
 _NS = 1_000_000_000
+SKIP_WARN_S = 10.0  # diagnostics WARN for this long after a backlog skip
 
 
 @dataclass
@@ -129,6 +132,8 @@ class SimulatorNode(Node):
         self._halted = ""  # reason, when non-finite output stopped the run
         self._nan_guards = 0
         self._backlog_drops = 0
+        self._skipped_samples = 0  # samples never simulated over backlog skips
+        self._last_skip_ns: int | None = None  # node clock time of the latest skip
         self._frequency = math.nan
         self._rms = simulation.RollingRms(int(round(self._rate)))
         self._travel = 0.0
@@ -154,6 +159,7 @@ class SimulatorNode(Node):
         """Validate a complete set of parameter values; build what has to change."""
         for name in self._run_specs:
             check_setting(name, values[name], self._run_specs)
+        simulation.check_tick(values["rate"], values["tick_period"])
         seat = params_from_mapping({k: values[k] for k in PARAM_SPECS})
         plan = _Plan(values=values, seat=seat)
         old = None if initial else self._values_now
@@ -262,8 +268,11 @@ class SimulatorNode(Node):
                 self._wall_origin = (now, self._k + HISTORY_DEPTH)
             elif n > self._rate:  # over 1 s behind the clock: skip ahead instead of bursting
                 self._backlog_drops += 1
+                self._skipped_samples += n
+                self._last_skip_ns = now
                 self.get_logger().warning(
-                    f"{n / self._rate:.2f} s behind real time: skipping ahead",
+                    f"{n / self._rate:.2f} s behind real time: skipping ahead, {n} samples "
+                    f"not simulated ({self._skipped_samples} so far)",
                     throttle_duration_sec=5.0,
                 )
                 self._anchor(rebase_stamps=True)
@@ -366,6 +375,11 @@ class SimulatorNode(Node):
         return response
 
     # ------------------------------------------------------------------ diagnostics
+    def _recent_skip(self) -> bool:
+        """A backlog skip within the last SKIP_WARN_S of the node clock."""
+        last = self._last_skip_ns
+        return last is not None and 0 <= self._now_ns() - last <= SKIP_WARN_S * _NS
+
     def _publish_diagnostics(self) -> None:
         floor_rms, cushion_rms = self._rms.rms()
         t0, k0 = self._wall_origin
@@ -377,6 +391,14 @@ class SimulatorNode(Node):
             level, message = DiagnosticStatus.OK, "stopped"
         elif self._realtime and behind_s > 2 * self._values_now["tick_period"] + 0.05:
             level, message = DiagnosticStatus.WARN, f"{behind_s:.3f} s behind real time"
+        elif self._recent_skip():
+            level, message = (
+                DiagnosticStatus.WARN,
+                (
+                    f"skipped ahead of a backlog {self._backlog_drops} time(s): "
+                    f"{self._skipped_samples} samples not simulated (machine overloaded)"
+                ),
+            )
         elif self._source.finished:
             level, message = DiagnosticStatus.OK, "excitation finished: floor at rest"
         else:
@@ -396,6 +418,7 @@ class SimulatorNode(Node):
             "speed_factor": f"{self._values_now['speed_factor']:g}",
             "nan_guards": self._nan_guards,
             "backlog_skips": self._backlog_drops,
+            "samples_skipped": self._skipped_samples,
             "state": "halted" if self._halted else ("running" if self._running else "stopped"),
         }
         self._pub_diag.publish(diagnostic_array(self, STATUS_NAME, level, message, values))

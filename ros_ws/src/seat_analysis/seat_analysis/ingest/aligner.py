@@ -10,7 +10,7 @@ import numpy as np
 
 from .rate import MAX_RATE_HZ, MIN_RATE_HZ, estimate_rate, snap_rate
 from .segments import DC_MODES, AlignedBlock, SegmentWriter
-from .stream import MAX_ABS_STAMP_S, MAX_ABS_VALUE, Stream
+from .stream import JUMP_BACK_S, MAX_ABS_STAMP_S, MAX_ABS_VALUE, Stream
 
 STREAMS = ("floor", "seat")
 _ALIASES = {"floor": "floor", "seat": "seat", "cushion": "seat"}
@@ -137,7 +137,12 @@ class StreamAligner:
                 s.n_dup += 1
             else:
                 s.n_ooo += 1
+                if stamp_s < s.last - JUMP_BACK_S:
+                    s.jump_run += 1
             return
+        if s.jump_run:
+            s._resume(s.jump_run, s.last)
+            s.jump_run = 0
         s.last = stamp_s
         s.pt.append(stamp_s)
         s.pv.append(value)
@@ -180,6 +185,10 @@ class StreamAligner:
             "rejected_samples": sum(getattr(x, a) for x in (f, s) for a in _REJECTIONS),
             "gaps": w.n_gaps,
             "stream_gaps": per("n_gaps"),
+            "missing_samples": per("n_missing"),
+            "stamp_jumps": per("n_jumps"),
+            "alternating_intervals": per("n_alternating"),
+            "interleaved_stamps": per("interleaved"),
             "segments": w.n_segments,
             "interpolated_samples": w.n_interp,
             "detected_rate_hz": self._detected,

@@ -18,6 +18,8 @@ _SNAP_STAMP_ULPS = 2.0  # ... or this close in ulps of the stamps (float64 resol
 _GAP_PERIODS = 1.5  # an interval longer than this (in periods) is a gap (drop)
 _DEFAULT_GAP_PERIODS = 5.0  # default max_interp_gap_s in periods of each stream
 _FIR_ATTEN_DB = 80.0
+JUMP_BACK_S = 0.1  # a stamp this far [s] before the newest accepted one is a jump back
+_IRREGULAR = 0.1  # an interval deviating more than this from the period is irregular
 
 
 class Stream:
@@ -55,6 +57,13 @@ class Stream:
         "n_future",
         "n_late",
         "n_gaps",
+        "n_jumps",
+        "jump_run",
+        "n_missing",
+        "n_pairs",
+        "n_alternating",
+        "d_last",
+        "r_last",
     )
 
     def __init__(self, name: str):
@@ -80,6 +89,13 @@ class Stream:
         self.k, self.h, self.D, self.Ds, self.fw = 1, None, 0, 0.0, math.nan
         self.n_received = self.n_nan = self.n_ooo = self.n_dup = 0
         self.n_future = self.n_late = self.n_gaps = 0
+        self.n_jumps = 0  # backward stamp jumps (a restarted clock): each breaks the segment
+        self.jump_run = 0  # samples of the jump back under way (not yet resumed)
+        self.n_missing = 0  # samples missing in the stamps' drops and gaps (estimated)
+        # consecutive stamp intervals d1, d2: r = (d2 - d1) / (d2 + d1); two interleaved
+        # sources make |r| large with alternating sign (pairs counted, alternating ones)
+        self.n_pairs = self.n_alternating = 0
+        self.d_last = self.r_last = math.nan
 
     @property
     def closed_at_tail(self) -> bool:
@@ -119,11 +135,40 @@ class Stream:
         n_dup = int(np.count_nonzero(cand & (t == prev)))
         self.n_dup += n_dup
         self.n_ooo += int(np.count_nonzero(cand)) - int(np.count_nonzero(acc)) - n_dup
+        back = cand & (t < prev - JUMP_BACK_S)
+        if self.jump_run or back.any():
+            self._track_jumps(back, acc, prev)
         if not acc.any():
             return
         self.last = float(tt.max())
         self._pending_to_chunk()
         self.chunks.append((t[acc], v[acc]))
+
+    def _track_jumps(self, back: np.ndarray, acc: np.ndarray, prev: np.ndarray) -> None:
+        """Count the jumps back (runs of >= 2 samples stamped over JUMP_BACK_S before the
+        newest accepted one, ended by an accepted sample) and force a segment break after
+        the stamp where each resumes; in arrival order, batch-invariant."""
+        idx = np.flatnonzero(back | acc)
+        if idx.size == 0:
+            return
+        is_back = back[idx]
+        edges = np.flatnonzero(np.diff(np.concatenate(([0], is_back.astype(np.int8), [0]))))
+        carried, self.jump_run = self.jump_run, 0
+        if carried and not is_back[0]:
+            self._resume(carried, float(prev[idx[0]]))
+            carried = 0
+        for a, b in zip(edges[::2].tolist(), edges[1::2].tolist(), strict=True):
+            run = b - a + (carried if a == 0 else 0)
+            if b < idx.size:  # the accepted sample idx[b] resumes the stream
+                self._resume(run, float(prev[idx[b]]))
+            else:
+                self.jump_run = run
+
+    def _resume(self, run: int, last_stamp: float) -> None:
+        if run >= 2:
+            self.n_jumps += 1
+            if not self.forced or self.forced[-1] != last_stamp:
+                self.forced.append(last_stamp)
 
     def _pending_to_chunk(self) -> None:
         if self.pt:
@@ -150,7 +195,9 @@ class Stream:
                 t, v = t[keep], v[keep]
                 if t.size == 0:
                     return
-            d = np.diff(np.concatenate(([self.tail], t))) > self.max_gap
+            dt = np.diff(np.concatenate(([self.tail], t)))
+            self._count_intervals(dt if self.tb.size else dt[1:])
+            d = dt > self.max_gap
             if self.closed_at_tail:
                 d[0] = True
             self.n_gaps += int(np.count_nonzero(d[1:] if self.tb.size == 0 else d))
@@ -181,6 +228,31 @@ class Stream:
         else:
             self.k, self.fw, self.h, self.D, self.Ds = 1, fs, None, 0, 0.0
         self.n_gaps += int(np.count_nonzero(self.breaks()))
+        self._count_intervals(np.diff(self.tb))
+
+    def _count_intervals(self, dt: np.ndarray) -> None:
+        """Missing samples in the drops and gaps of stamp intervals `dt`; how often the
+        intervals alternate short and long (interleaved sources)."""
+        if dt.size == 0:
+            return
+        p = dt * self.rate
+        drop = p > self.gap_thresh * self.rate
+        if drop.any():
+            self.n_missing += int(np.sum(np.maximum(np.rint(p[drop]) - 1.0, 0.0)))
+        d = np.where(dt > self.max_gap, np.nan, dt)  # a gap ends the run of intervals
+        d = np.concatenate(([self.d_last], d))
+        r = (d[1:] - d[:-1]) / (d[1:] + d[:-1])
+        r2 = np.concatenate(([self.r_last], r))
+        alt = (np.abs(r2[1:]) > _IRREGULAR) & (r2[1:] * r2[:-1] < 0)
+        self.n_pairs += int(np.count_nonzero(np.isfinite(r)))
+        self.n_alternating += int(np.count_nonzero(alt))
+        self.d_last, self.r_last = float(d[-1]), float(r[-1])
+
+    @property
+    def interleaved(self) -> bool:
+        """The stamp intervals alternate short and long, like two interleaved sources, in
+        most pairs (a jittery single clock alternates by chance, and by less)."""
+        return self.n_pairs >= 100 and self.n_alternating >= 0.5 * self.n_pairs
 
     def values(self, rel, brk, n1: int, n2: int, fs: float):
         """Values at the grid indices n1..n2-1 (times relative to the anchor in ``rel``) and
