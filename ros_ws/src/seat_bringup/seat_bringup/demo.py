@@ -35,7 +35,9 @@ from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
 from seat_common.cli import CliError, CliParser, check_inputs_kept, enclosing_bag, print_error
+from seat_common.settings import check_setting
 from seat_optimizer.presets import PRESETS
+from seat_sim import simulation
 
 from . import report
 
@@ -374,8 +376,9 @@ def main(argv=None) -> int:
     )
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
-    if not (args.sweep_duration >= 20 and args.rate >= 100 and args.speed > 0):
-        return print_error(PROG, "need --sweep-duration >= 20, --rate >= 100, --speed > 0", 2)
+    why = check_args(args)
+    if why:
+        return print_error(PROG, why, 2)
     out = Path(args.output)
     try:  # the demo reads the bag it records; it writes into no other bag
         check_inputs_kept({"output": out}, [enclosing_bag(out)])
@@ -390,6 +393,31 @@ def main(argv=None) -> int:
         return run(args, out)
     except DemoError as exc:
         return print_error(PROG, exc)
+
+
+def check_args(args) -> str:
+    """Why the flags cannot make a run ('' if they can), before any process starts: the
+    simulator's own limits for --rate, --sweep-duration and --speed, plus the demo's."""
+    if not (args.sweep_duration >= 20 and args.rate >= 100):
+        return "need --sweep-duration >= 20 and --rate >= 100"
+    specs = simulation.run_settings()
+    try:
+        for flag, name, value in (
+            ("--rate", "rate", args.rate),
+            ("--sweep-duration", "sweep_duration", args.sweep_duration),
+            ("--speed", "speed_factor", args.speed),
+        ):
+            try:
+                check_setting(name, value, specs)
+            except ValueError as exc:
+                raise ValueError(f"{flag}: {exc}") from None
+        simulation.check_tick(args.rate, specs["tick_period"].default)
+    except ValueError as exc:
+        return str(exc)
+    t = args.optimize_timeout
+    if not (math.isfinite(t) and t > 0):
+        return f"--optimize-timeout must be a positive number of seconds, got {t:g}"
+    return ""
 
 
 def run(args, out: Path) -> int:

@@ -54,6 +54,9 @@ class MeasuredTable:
     source: str = ""
 
 
+MAX_TABLE_HZ = 100.0  # a table row above this is not a seat vibration test
+
+
 def read_table_csv(path: str | Path, excitation: dict | None = None) -> MeasuredTable:
     """Read a CSV with columns frequency_hz, tr (header required; '#' lines are comments)."""
     path = Path(path)
@@ -75,6 +78,15 @@ def read_table_csv(path: str | Path, excitation: dict | None = None) -> Measured
         raise ValueError(f"table {path} has a non-numeric frequency_hz or tr value") from None
     if np.any(f <= 0) or np.any(tr <= 0) or not np.all(np.isfinite(f * tr)):
         raise ValueError(f"table {path}: frequencies and TR values must be positive and finite")
+    high = f > MAX_TABLE_HZ
+    if high.any():
+        raise ValueError(
+            f"table {path}: frequency_hz {f[high][0]:g} is above {MAX_TABLE_HZ:g} Hz, beyond "
+            "seat vibration tests (ISO 2631-1 weights 0.5-80 Hz)"
+        )
+    values, counts = np.unique(f, return_counts=True)
+    if np.any(counts > 1):
+        raise ValueError(f"table {path}: frequency_hz {values[counts > 1][0]:g} appears twice")
     return MeasuredTable(f, tr, excitation or {"kind": "sine", "amplitude_m": 0.005}, str(path))
 
 
@@ -120,6 +132,13 @@ def model_transmissibility(
         return np.interp(table.frequency_hz, curve.frequency_hz, curve.magnitude)
     if kind in ("sweep", "rms_sweep"):
         ex = table.excitation
+        lo, hi = sorted((ex.get("f_start", 0.5), ex.get("f_end", 20.0)))
+        outside = (table.frequency_hz < lo) | (table.frequency_hz > hi)
+        if outside.any():
+            raise ValueError(
+                f"table frequency {table.frequency_hz[outside][0]:g} Hz lies outside the "
+                f"sweep's {lo:g}-{hi:g} Hz"
+            )
         curve, _, _ = rig.sweep_transmissibility(
             params,
             mode,

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from seat_common.cli import CliError, CliParser, StagedOutputs, run_staged
-from seat_common.settings import parse_overrides
+from seat_common.settings import check_setting, parse_overrides
 from seat_common.topics import CUSHION_TOPIC, FLOOR_TOPIC, absolute
 
 from . import calibration, model
@@ -130,6 +130,13 @@ def _bounds(args) -> dict:
             raise CliError(f"--bound needs NAME=LO:HI, got '{item}'") from None
         if not (sep and sep2 and lo_f < hi_f):
             raise CliError(f"--bound needs NAME=LO:HI with LO < HI, got '{item}'")
+        if name not in PARAM_SPECS:
+            raise CliError(f"--bound '{item}': unknown seat parameter '{name}'")
+        for value in (lo_f, hi_f):
+            try:
+                check_setting(name, value, PARAM_SPECS, "seat parameter")
+            except ValueError as exc:
+                raise CliError(f"--bound '{item}': {exc}") from None
         out[name] = (lo_f, hi_f)
     return out
 

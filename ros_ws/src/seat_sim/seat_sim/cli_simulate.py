@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shutil
 import sys
 from pathlib import Path
 
@@ -44,6 +45,8 @@ from .params import FRICTION_MODES, PARAM_SPECS, params_from_mapping
 
 PROG = "simulate"
 DEFAULT_ENDLESS_DURATION_S = 30.0
+MAX_SAMPLES = 10**9  # one run: beyond this it does not finish in reasonable time
+BAG_BYTES_PER_SAMPLE = 100  # a lower bound of the compressed bag per sample (4 topics)
 FLAG_ALIASES = {"rms_mps2": "--rms"}  # flags older than the setting's name
 _METAVARS = {"Hz": "HZ", "s": "S", "mm": "MM", "m/s^2": "MPS2"}
 _IGNORED_FILE_KEYS = {"use_sim_time"}
@@ -222,7 +225,31 @@ def configure(args: argparse.Namespace):
         raise CliError(
             f"--duration {duration:g} s is shorter than one sample at {settings['rate']:g} Hz"
         )
+    if n > MAX_SAMPLES:
+        raise CliError(
+            f"--duration {duration:g} s at {settings['rate']:g} Hz is {n:.3g} samples; one run "
+            f"takes at most {MAX_SAMPLES:.0e} ({MAX_SAMPLES / settings['rate']:.6g} s at this rate)"
+        )
     return seat, settings, n, source
+
+
+def check_space(bag: str | None, n_total: int) -> None:
+    """Refuse an --output bag that cannot fit on its file system (estimated from below)."""
+    if not bag:
+        return
+    p = Path(bag).resolve().parent
+    while not p.exists() and p != p.parent:
+        p = p.parent
+    need = n_total * BAG_BYTES_PER_SAMPLE
+    try:
+        free = shutil.disk_usage(p).free
+    except OSError:
+        return  # reserve() reports the unusable directory
+    if need > free:
+        raise CliError(
+            f"--output '{bag}' needs at least {need / 1e9:.3g} GB for {n_total:.3g} samples; "
+            f"'{p}' has {free / 1e9:.3g} GB free"
+        )
 
 
 # --------------------------------------------------------------------------- outputs
@@ -347,6 +374,7 @@ def main(argv: list[str] | None = None) -> int:
         seat, settings, n_total, source = configure(args)
         outputs.protect(settings.get("replay_bag") or None, args.params_file)
         check_output(args.output, args.overwrite)
+        check_space(args.output, n_total)
         outputs.reserve()
         if "output" in outputs.targets:
             with bag_io.BagWriter(
