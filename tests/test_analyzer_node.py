@@ -234,8 +234,13 @@ def test_diagnostics_carry_every_metric_and_report_ok(rig):
     probe, _, _ = rig
     level, message, values = probe.wait_diag(lambda lv, m, v: int(v["segments"]) >= 3)
     assert METRIC_KEYS <= set(values), METRIC_KEYS - set(values)
-    assert level == DiagnosticStatus.OK, message
-    assert message.startswith("TR ")
+    lost = int(values["missing_samples_floor"]) + int(values["missing_samples_seat"])
+    if lost:  # best effort on a busy machine: the loss is the one warning, with its count
+        assert level == DiagnosticStatus.WARN and "samples missing in the stamps" in message
+        assert all("samples missing" in w for w in message.split("; ")), message
+    else:
+        assert level == DiagnosticStatus.OK, message
+        assert message.startswith("TR ")
     assert values["method"] == "welch" and values["excitation"] == "random"
     assert num(values, "detected_rate_hz") == RATE and num(values, "sample_rate_hz") == RATE
     assert int(values["received_floor"]) > 0 and int(values["received_seat"]) > 0
@@ -274,8 +279,8 @@ def test_peak_transmissibility_limit_gives_warn(rig):
         assert "exceeds the limit 1.2" in message
     finally:
         assert probe.set_double("peak_tr_limit", 0.0).successful
-    probe.clear()
-    probe.wait_diag(lambda lv, m, v: lv == DiagnosticStatus.OK, timeout=15.0)
+    probe.clear()  # the limit's warning goes (a loss of samples may still warn)
+    probe.wait_diag(lambda lv, m, v: "exceeds the limit" not in m, timeout=15.0)
 
 
 def test_resolution_change_restarts_the_averaging(rig):

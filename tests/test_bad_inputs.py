@@ -368,3 +368,108 @@ def test_calibrate_writes_its_outputs_like_the_other_tools(bags, tmp_path):
     assert proc.returncode == 0, proc.stderr
     for path in (out, tmp_path / "p.json"):
         assert path.stat().st_mode & 0o777 == 0o644
+
+
+# ----------------------------------------------------------------- the live nodes
+
+
+@pytest.mark.ros
+def test_simulator_refuses_a_tick_it_would_have_to_drop_samples_of(tmp_path):
+    """rate 2000 x tick_period 1.0 would need 2000-sample batches (history depth 1000): the
+    node refuses to start, with the reason, instead of dropping 80 % of the samples."""
+    proc = subprocess.run(
+        [BIN / "simulator", "--ros-args", "-r", "__ns:=/bad_tick", "-p", "rate:=2000.0",
+         "-p", "tick_period:=1.0"],
+        capture_output=True, text=True, timeout=60,
+    )  # fmt: skip
+    assert proc.returncode != 0
+    text = proc.stdout + proc.stderr
+    assert "tick_period 1 s at rate 2000 Hz" in text and "at most 500 fit" in text, text
+    assert "Traceback" not in text
+
+
+class _DiagProbe:
+    """/diagnostics of one analyzer (its namespace), from a node spun in a thread."""
+
+    def __init__(self, ns: str):
+        import threading
+
+        from background_node import BackgroundNode
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        self.ns, self.lock, self.seen = ns, threading.Lock(), []
+        self.bg = BackgroundNode(f"bad_inputs_probe_{ns.strip('/')}")
+        self.bg.node.create_subscription(DiagnosticArray, "/diagnostics", self._on, 50)
+        self.bg.start()
+
+    def _on(self, msg):
+        for s in msg.status:
+            if s.name == "seat_analysis: analyzer" and s.hardware_id == f"{self.ns}/analyzer":
+                with self.lock:
+                    self.seen.append((int.from_bytes(s.level, "little"), s.message))
+
+    def wait(self, predicate, timeout: float, what: str):
+        from waiting import wait_until
+
+        def found():
+            with self.lock:
+                return next((x for x in reversed(self.seen) if predicate(*x)), None)
+
+        return wait_until(found, timeout, lambda: f"{what}; last: {self.seen[-1:]}")
+
+
+@pytest.fixture
+def live_analyzer():
+    """An analyzer in a namespace of its own; yields (namespace, probe)."""
+    from node_processes import start_node, stop_node
+
+    ns = f"/bad{os.getpid() % 10000}"
+    proc = start_node(BIN / "analyzer", "-r", f"__ns:={ns}", "-p", "stale_timeout_s:=3.0")
+    probe = _DiagProbe(ns)
+    try:
+        yield ns, probe
+    finally:
+        probe.bg.close()
+        rc, out = stop_node(proc)
+        assert rc == 0, out
+
+
+def _play(bag: Path, ns: str) -> subprocess.Popen:
+    remaps = [f"{t}:={ns}{t[len('/seat') :]}" for t in (FLOOR, SEAT)]
+    argv = [BIN / "play_bag", bag, "--topics", FLOOR, SEAT, "--wait-for-subscribers", "30"]
+    for r in remaps:
+        argv += ["--remap", r]
+    return subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+
+
+def _stop(procs):
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(2)
+        try:
+            p.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            p.kill()
+            p.wait()
+
+
+LIVE_CASES = [
+    # name, bags played at once, level (2 ERROR, 1 WARN), words of the status
+    ("every_floor_sample_nan", ["nan_floor"], 2, "floor samples rejected"),
+    ("two_publishers_on_each_topic", ["clean", "clean"], 1, "samples of several publishers"),
+]
+
+
+@pytest.mark.ros
+@pytest.mark.parametrize("name,played,level,words", LIVE_CASES, ids=[c[0] for c in LIVE_CASES])
+def test_live_analyzer_never_says_ok_about_bad_input(name, played, level, words, bags,
+                                                     live_analyzer):  # fmt: skip
+    ns, probe = live_analyzer
+    procs = [_play(bags[b], ns) for b in played]
+    try:
+        _, message = probe.wait(
+            lambda lv, m: lv == level and words in m, 90.0, f"level {level} with '{words}'"
+        )
+        assert not any(lv == 0 and "rejected" in m for lv, m in probe.seen)
+    finally:
+        _stop(procs)

@@ -282,8 +282,12 @@ def test_diagnostics(sim):
         (2 * math.pi * FREQ) ** 2 * 0.005 / math.sqrt(2), abs=1e-5
     )
     # OK while in step with the clock; WARN, saying so, when behind by over 2 ticks + 50 ms
+    # or within 10 s of a skip ahead (an overloaded machine), with the samples not simulated
     behind_s = -float(values["drift_s"])
-    if level == DiagnosticStatus.WARN:
+    if level == DiagnosticStatus.WARN and "skipped ahead" in message:
+        assert int(values["backlog_skips"]) > 0 and int(values["samples_skipped"]) > 0
+        assert f"{values['samples_skipped']} samples not simulated" in message
+    elif level == DiagnosticStatus.WARN:
         assert "behind real time" in message and behind_s > 0.09, (message, values)
     else:
         assert level == DiagnosticStatus.OK and behind_s <= 0.09, (message, values)
