@@ -16,7 +16,7 @@ import pyarrow.parquet as pq
 import pytest
 import scipy.signal
 
-from seat_analysis.fleet import discover, drift, per_bag, report, table
+from seat_analysis.fleet import cli, discover, drift, engine, per_bag, report, table
 from seat_common import bag as bag_io
 from seat_common.cli import CliError
 
@@ -78,6 +78,14 @@ def analyze_fleet(*args, timeout=300):
     return subprocess.run(
         [FLEET, "--no-progress", *map(str, args)], capture_output=True, text=True, timeout=timeout
     )
+
+
+def run_main(capsys, *args) -> tuple[int, str, str]:
+    """analyze_fleet's main in this process (the imports are paid once): (rc, stdout, stderr)."""
+    capsys.readouterr()
+    rc = cli.main(["--no-progress", *map(str, args)])
+    out, err = capsys.readouterr()
+    return rc, out, err
 
 
 def rows_of(out: Path) -> dict:
@@ -144,21 +152,22 @@ def test_vehicles_from_tags_and_drift_in_the_report(embedded):
     assert not [p for p in embedded.parent.iterdir() if p.name.startswith(".")]  # no temporaries
 
 
-def test_vehicle_from_parent_folder_and_regex(fleet, tmp_path):
-    proc = analyze_fleet(
+def test_vehicle_from_parent_folder_and_regex(fleet, tmp_path, capsys):
+    rc, _, err = run_main(
+        capsys,
         fleet / "A", fleet / "B" / "day1", "--out", tmp_path / "p", "--threads",
         "--vehicle-from", "parent",
     )  # fmt: skip
-    assert proc.returncode == 0, proc.stderr
+    assert rc == 0, err
     assert {r["vehicle"] for r in rows_of(tmp_path / "p").values()} == {"A", "B"}
     rule = discover.VehicleRule.parse(r"regex:fleet/(\w+)/")
     assert rule.vehicle(Path("/x/fleet/B/day1"), None) == "B"
     assert rule.vehicle(Path("/x/other/day1"), None) is None
 
 
-def test_identical_on_threads(fleet, embedded, tmp_path):
-    proc = analyze_fleet(fleet, "--out", tmp_path / "t", "--threads", "--workers", "1")
-    assert proc.returncode == 0, proc.stderr
+def test_identical_on_threads(fleet, embedded, tmp_path, capsys):
+    rc, _, err = run_main(capsys, fleet, "--out", tmp_path / "t", "--threads", "--workers", "1")
+    assert rc == 0, err
     assert_same_table(embedded, tmp_path / "t")
 
 
@@ -219,7 +228,8 @@ def test_identical_on_a_two_worker_cluster_of_separate_processes(fleet, embedded
                 p.wait()
 
 
-def test_errors_are_one_line_and_write_nothing(fleet, embedded, tmp_path):
+def test_errors_are_one_line_and_write_nothing(fleet, embedded, tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(engine, "CONNECT_TIMEOUT_S", 2.0)
     out = tmp_path / "o"
     cases = [
         ((tmp_path / "missing", "--out", out), "no such bag or folder"),
@@ -233,10 +243,13 @@ def test_errors_are_one_line_and_write_nothing(fleet, embedded, tmp_path):
         ((fleet / "A", "--out", out, "-p", "resolution_hz=-1"), "resolution_hz"),
     ]
     for args, why in cases:
-        proc = analyze_fleet(*args, timeout=120)
-        assert proc.returncode in (1, 2), (args, proc.stderr)
-        lines = proc.stderr.strip().splitlines()
-        assert len(lines) == 1 and lines[0].startswith("analyze_fleet: error: "), proc.stderr
+        try:
+            rc, _, err = run_main(capsys, *args)
+        except SystemExit as exc:  # a usage error (argparse)
+            rc, err = exc.code, capsys.readouterr().err
+        assert rc in (1, 2), (args, err)
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("analyze_fleet: error: "), err
         assert why in lines[0], (why, lines[0])
         assert not out.exists()
     assert sorted(p.name for p in (fleet / "A" / "day1").iterdir()) == [
@@ -245,18 +258,18 @@ def test_errors_are_one_line_and_write_nothing(fleet, embedded, tmp_path):
     ]
 
 
-def test_overwrite_replaces_only_a_previous_fleet_run(fleet, tmp_path):
+def test_overwrite_replaces_only_a_previous_fleet_run(fleet, tmp_path, capsys):
     out = tmp_path / "o"
-    assert analyze_fleet(fleet / "B", "--out", out, "--threads").returncode == 0
+    assert run_main(capsys, fleet / "B", "--out", out, "--threads")[0] == 0
     before = pq.read_table(out / "fleet.parquet").num_rows
-    proc = analyze_fleet(fleet / "A", "--out", out, "--threads", "--overwrite")
-    assert proc.returncode == 0, proc.stderr
+    rc, _, err = run_main(capsys, fleet / "A", "--out", out, "--threads", "--overwrite")
+    assert rc == 0, err
     assert before == 1 and pq.read_table(out / "fleet.parquet").num_rows == 2
     other = tmp_path / "other"
     other.mkdir()
     (other / "notes.txt").write_text("mine")
-    proc = analyze_fleet(fleet / "A", "--out", other, "--threads", "--overwrite")
-    assert proc.returncode == 1 and "not a previous fleet run" in proc.stderr
+    rc, _, err = run_main(capsys, fleet / "A", "--out", other, "--threads", "--overwrite")
+    assert rc == 1 and "not a previous fleet run" in err
     assert (other / "notes.txt").read_text() == "mine"
 
 
