@@ -16,8 +16,9 @@ import pyarrow.parquet as pq
 import pytest
 import scipy.signal
 
-from seat_analysis.fleet import cli, discover, drift, engine, per_bag, report, table
+from seat_analysis.fleet import cli, discover, drift, per_bag, report, table
 from seat_common import bag as bag_io
+from seat_common import dask_cluster
 from seat_common.cli import CliError
 
 pytestmark = pytest.mark.ros
@@ -187,36 +188,44 @@ def wait_for(condition, timeout: float, what: str):
     raise AssertionError(f"timed out waiting for {what}")
 
 
-@pytest.mark.slow
-def test_identical_on_a_two_worker_cluster_of_separate_processes(fleet, embedded, tmp_path):
+def scheduler_address(info: Path) -> str | None:
+    """The address in the scheduler file once it is completely written."""
+    try:
+        return json.loads(info.read_text())["address"]
+    except (OSError, ValueError, KeyError):
+        return None
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory):
+    """A scheduler and two single-threaded workers, each its own process, on localhost at
+    random ports: the scheduler's address once both workers are there."""
     from distributed import Client
 
-    info = tmp_path / "scheduler.json"
+    tmp = tmp_path_factory.mktemp("cluster")
+    info = tmp / "scheduler.json"
     dask = str(BIN / "dask")
+    quiet = {"stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
     procs = [
         subprocess.Popen(
             [dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
              "--scheduler-file", str(info)],
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            **quiet,
         )
     ]  # fmt: skip
     try:
-        wait_for(lambda: info.is_file() and info.stat().st_size, 60, "the scheduler file")
-        address = json.loads(info.read_text())["address"]
+        address = wait_for(lambda: scheduler_address(info), 60, "the scheduler file")
         for i in range(2):
             procs.append(
                 subprocess.Popen(
                     [dask, "worker", "--scheduler-file", str(info), "--nthreads", "1",
-                     "--no-dashboard", "--name", f"w{i}", "--local-directory", str(tmp_path)],
-                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                     "--no-dashboard", "--name", f"w{i}", "--local-directory", str(tmp)],
+                    **quiet,
                 )
             )  # fmt: skip
         with Client(address, timeout=30) as client:
             client.wait_for_workers(2, timeout=120)
-        proc = analyze_fleet(fleet, "--out", tmp_path / "c", "--scheduler", address)
-        assert proc.returncode == 0, proc.stderr
-        assert "2 workers" in (tmp_path / "c" / "fleet_report.md").read_text()
-        assert_same_table(embedded, tmp_path / "c")
+        yield address
     finally:
         for p in reversed(procs):
             p.terminate()
@@ -228,8 +237,52 @@ def test_identical_on_a_two_worker_cluster_of_separate_processes(fleet, embedded
                 p.wait()
 
 
+@pytest.mark.slow
+def test_identical_on_a_two_worker_cluster_of_separate_processes(
+    fleet, embedded, cluster, tmp_path
+):
+    proc = analyze_fleet(fleet, "--out", tmp_path / "c", "--scheduler", cluster)
+    assert proc.returncode == 0, proc.stderr
+    assert (
+        f"Dask cluster at {cluster}, 2 workers" in (tmp_path / "c" / "fleet_report.md").read_text()
+    )
+    assert_same_table(embedded, tmp_path / "c")
+
+
+@pytest.mark.slow
+def test_optimize_on_the_cluster_gives_the_same_result(cluster, tmp_path):
+    from test_optimize_cli import SMALL, _numbers, _ros_params_file
+
+    config = _ros_params_file(tmp_path / "small.yaml", SMALL)
+    runs = {}
+    for name, extra in (("here", []), ("cluster", ["--scheduler", cluster])):
+        out = tmp_path / f"{name}.json"
+        proc = subprocess.run(
+            [str(BIN / "optimize"), "--config", config, "--json", out, "--quiet", *extra],
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+        assert proc.returncode == 0, proc.stderr
+        runs[name] = json.loads(out.read_text())
+    assert runs["cluster"]["true_simulations"].pop("parallel") == "executor Client"
+    runs["here"]["true_simulations"].pop("parallel")
+    assert _numbers(runs["cluster"]) == _numbers(runs["here"])
+
+
+def test_optimize_with_an_unreachable_scheduler_is_one_line(tmp_path, capsys, monkeypatch):
+    from seat_optimizer import cli_optimize
+
+    monkeypatch.setattr(dask_cluster, "CONNECT_TIMEOUT_S", 1.0)
+    out = tmp_path / "r.json"
+    rc = cli_optimize.main(["--scheduler", "tcp://127.0.0.1:9", "--json", str(out), "--quiet"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 1 and len(err) == 1 and "cannot connect to the Dask scheduler" in err[0]
+    assert not out.exists()
+
+
 def test_errors_are_one_line_and_write_nothing(fleet, embedded, tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr(engine, "CONNECT_TIMEOUT_S", 2.0)
+    monkeypatch.setattr(dask_cluster, "CONNECT_TIMEOUT_S", 2.0)
     out = tmp_path / "o"
     cases = [
         ((tmp_path / "missing", "--out", out), "no such bag or folder"),

@@ -7,7 +7,7 @@ defaults, then --improved (config.PRESETS["improved"]: GP surrogate with infill 
 config file's own values win), then --config (a ROS 2 params file, e.g. the node's, or a
 plain mapping; config.load_config_file), then -p NAME=VALUE, then --seed. The whole set is
 validated by the core (absurd sizes are refused with its reason). Same settings and seed,
-same result.
+same result, also with --scheduler (the true-model evaluations as tasks of a Dask cluster).
 
 Outputs: --json FILE, the result JSON (INTERFACES.md schema, as the `optimize` service
 answers, with `sample_points`); --plot PNG, the objective space (samples, fronts, baseline,
@@ -15,7 +15,7 @@ selected) and the transmissibility before/after (plots.py). A progress bar goes 
 when it is a terminal (not with --quiet); a summary line to stdout (not with --quiet).
 
 Errors: one line `optimize: error: ...` on stderr, exit status 2 (usage) or 1 (bad value,
-file or run); output files appear only when the whole run succeeded (written to temporary
+file or run, an unreachable --scheduler); output files appear only when the whole run succeeded (written to temporary
 files beside them and renamed at the end). Ctrl-C or SIGTERM: exit 130, nothing written.
 """
 
@@ -62,6 +62,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--improved",
         action="store_true",
         help="GP surrogate with infill rounds at the paper's simulation budget",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run the true-model evaluations on this Dask cluster (tcp://host:8786; its "
+        "workers need seatvib installed)",
     )
     p.add_argument("--json", metavar="FILE", help="write the result JSON here")
     p.add_argument("--plot", metavar="PNG", help="write the figure here")
@@ -170,7 +176,14 @@ def summary_text(result: dict) -> str:
 def run(args: argparse.Namespace, outputs: StagedOutputs, bar: ProgressBar | None) -> dict:
     config = configure(args)
     outputs.reserve()
-    result = complete_result(pipeline.run_optimization(config, progress=bar))
+    if args.scheduler:
+        from seat_common.dask_cluster import dask_client
+
+        with dask_client(args.scheduler) as client:
+            result = pipeline.run_optimization(config, progress=bar, executor=client)
+    else:
+        result = pipeline.run_optimization(config, progress=bar)
+    result = complete_result(result)
     if bar is not None:
         bar.close()
     if "json" in outputs.targets:

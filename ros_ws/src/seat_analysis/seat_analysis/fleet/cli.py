@@ -21,6 +21,7 @@ from pathlib import Path
 
 from seat_common import bag as bag_io
 from seat_common.cli import CliError, CliParser, StagedOutputs, number_type, run_staged
+from seat_common.dask_cluster import dask_client
 
 from .. import analysis, cli_analyze_bag
 from . import engine, plots, report, table
@@ -138,12 +139,7 @@ def run(args: argparse.Namespace, outputs: StagedOutputs) -> dict:
     if topics["floor_topic"] == topics["seat_topic"]:
         raise CliError(f"the floor and seat topics are the same ('{args.floor_topic}')")
     progress = engine.Progress(PROG, enabled=not args.no_progress)
-    with engine.dask_client(args.scheduler, args.workers, not args.threads) as client:
-        if args.scheduler:
-            try:
-                client.wait_for_workers(1, timeout=engine.CONNECT_TIMEOUT_S)
-            except TimeoutError:
-                raise CliError(f"the Dask scheduler '{args.scheduler}' has no workers") from None
+    with dask_client(args.scheduler, args.workers, not args.threads) as client:
         n = engine.worker_count(client)
         where = f"Dask cluster at {args.scheduler}" if args.scheduler else "embedded LocalCluster"
         kind = "worker thread" if args.threads and not args.scheduler else "worker"

@@ -1,55 +1,17 @@
-"""The fleet's engine: dask.distributed, embedded (an in-process ``LocalCluster`` with
-``workers`` worker processes, or threads) or an existing cluster (``scheduler`` address).
-One task per bag (per_bag.analyze_one); rows come back in bag order whatever finishes
-first, so the table is the same on every engine."""
+"""The fleet's engine: one task per bag (per_bag.analyze_one) on a dask.distributed Client
+(seat_common.dask_cluster: an embedded LocalCluster or an existing cluster). Rows come back
+in bag order whatever finishes first, so the table is the same on every engine."""
 
 from __future__ import annotations
 
-import logging
 import sys
 import time
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from seat_common.cli import CliError, error_line
+from seat_common.cli import error_line
 
 from .per_bag import analyze_one
-
-CONNECT_TIMEOUT_S = 20.0
-
-
-@contextmanager
-def dask_client(scheduler: str | None, workers: int, processes: bool = True) -> Iterator[object]:
-    """A ``distributed.Client``: on ``scheduler`` (tcp://host:port), else on a LocalCluster
-    started here (no dashboard, random ports) and closed on exit."""
-    from distributed import Client, LocalCluster
-
-    if scheduler:
-        try:
-            client = Client(scheduler, timeout=CONNECT_TIMEOUT_S, set_as_default=False)
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise CliError(
-                f"cannot connect to the Dask scheduler '{scheduler}': {error_line(exc)}"
-            ) from None
-        try:
-            yield client
-        finally:
-            client.close()
-        return
-    cluster = LocalCluster(
-        n_workers=workers,
-        threads_per_worker=1,
-        processes=processes,
-        dashboard_address=None,
-        scheduler_port=0,
-        silence_logs=logging.ERROR,
-    )
-    try:
-        with Client(cluster, set_as_default=False) as client:
-            yield client
-    finally:
-        cluster.close()
 
 
 def worker_count(client) -> int:
