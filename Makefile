@@ -1,12 +1,13 @@
 # seatvib: the two commands of the README.
 #   make demo   set up .venv if needed, then run the main job
 #   make test   set up .venv if needed, then lint and run the whole test suite (every tier)
+#   make fleet-demo  a small fleet report of the sample bags (out/fleet/)
 #   make test-fast   the unit tier only (no DDS, no executables): under a minute
 VENV := .venv
 BIN := $(VENV)/bin
 OUT ?= out
 
-.PHONY: all setup demo test test-fast lint bench clean
+.PHONY: all setup demo fleet-demo test test-fast lint bench clean
 all: demo
 
 setup:
@@ -14,6 +15,10 @@ setup:
 
 demo: setup
 	@$(BIN)/demo --output $(OUT)
+
+# a small fleet report of the sample bags (bags/), on an embedded Dask cluster
+fleet-demo: setup
+	@$(BIN)/analyze_fleet bags --out $(OUT)/fleet --vehicle-from parent --overwrite
 
 test: setup
 	@$(BIN)/ruff check ros_ws tests bench tools
