@@ -128,6 +128,31 @@ def test_chunking_invariance_of_filter():
 
 
 @pytest.mark.parametrize("fs", [200, 1000])
+def test_whole_records_are_bit_identical_to_block_by_block(fs, monkeypatch):
+    """process() batches the whole partitions of a long block (the offline path); its output
+    is exactly the per-partition path's, also across NaN and odd cuts."""
+    rng = np.random.default_rng(RNG_SEED + fs)
+    x = rng.standard_normal(60 * fs)
+    x[20 * fs] = np.nan
+    flt = wt.WeightingFilter("Wk", fs)
+    assert len(x) // flt.P > wt._BULK_BLOCKS  # the whole record takes the batched path
+
+    def run(cuts):
+        flt.reset()
+        parts, i = [], 0
+        for c in cuts:
+            parts.append(flt.process(x[i : i + c]))
+            i += c
+        return np.concatenate(parts)
+
+    for cuts in ([len(x)], [3, 40 * fs + 1, len(x)], [flt.P * 9, 17, len(x)]):
+        batched = run(cuts)
+        with monkeypatch.context() as m:
+            m.setattr(wt, "_BULK_BLOCKS", len(x))
+            np.testing.assert_array_equal(batched, run(cuts))
+
+
+@pytest.mark.parametrize("fs", [200, 1000])
 @pytest.mark.parametrize("kind", KINDS)
 def test_offline_weight_agrees_with_streaming(kind, fs):
     rng = np.random.default_rng(RNG_SEED + fs)

@@ -216,6 +216,10 @@ def _design(kind: str, fs: float) -> tuple[np.ndarray, int, float]:
     return taps, delay, err
 
 
+_BULK_BLOCKS = 8  # whole blocks in one process() call from which they are batched
+_BULK_GROUP = 256  # blocks per batched product (memory: group x partitions x bins)
+
+
 def _partition_size(n_taps: int) -> int:
     """Power of two near sqrt(n_taps): balances direct head cost and partition count."""
     return int(min(1024, max(32, 2 ** round(math.log2(math.sqrt(n_taps))))))
@@ -291,6 +295,41 @@ class WeightingFilter:
         self._tail = np.fft.irfft(acc, 2 * P)[P:]
         self._prev, self._blk = self._blk, self._prev
 
+    def _advance_bulk(self, x: np.ndarray, y: np.ndarray) -> None:
+        # _advance over whole blocks at once (a record offline): the same rfft, einsum and
+        # irfft per block, batched, so the output is bit-identical to block by block
+        # (tests/test_weighting.py); y += each block's tail contribution, in place.
+        P, K = self.P, self._K
+        blocks = x.reshape(-1, P)
+        m = len(blocks)
+        segs = np.empty((m, 2 * P))
+        segs[0, :P] = self._prev
+        segs[1:, :P] = blocks[:-1]
+        segs[:, P:] = blocks
+        spectra = np.fft.rfft(segs, axis=1)
+        past = (self._ptr - np.arange(K - 1, -1, -1)) % K  # the delay line, oldest first
+        line = np.concatenate([self._fdl[past], spectra])
+        y[:P] += self._tail
+        out = y.reshape(-1, P)
+        # window[s, :, k] = line[L-1-s-k] (a view, no copy): block j needs line[K+j-k]
+        L = len(line)
+        window = np.lib.stride_tricks.sliding_window_view(line[::-1], K, axis=0)
+        for j0 in range(0, m, _BULK_GROUP):
+            j = np.arange(j0, min(m, j0 + _BULK_GROUP))
+            s0, s1 = L - 1 - K - j0, L - 1 - K - j[-1]
+            lagged = window[s0 : s1 - 1 if s1 > 0 else None : -1]
+            acc = np.einsum("kf,jfk->jf", self._G, lagged)
+            tails = np.fft.irfft(acc, 2 * P, axis=1)[:, P:]
+            inner = j < m - 1
+            out[j[inner] + 1] += tails[inner]
+            if not inner[-1]:
+                self._tail = tails[-1].copy()
+        first = max(0, m - K)
+        self._fdl[(self._ptr + 1 + np.arange(first, m)) % K] = spectra[first:]
+        self._ptr = (self._ptr + m) % K
+        self._prev = blocks[-1].copy()
+        self._blk = np.zeros(P)
+
     def process(self, x_block) -> np.ndarray:
         """Weight the next samples of the stream; returns as many output samples."""
         x = as_1d("x_block", x_block)
@@ -307,6 +346,11 @@ class WeightingFilter:
             self._hist = ext[len(ext) - (P - 1) :]
             pos = 0
             while pos < n:
+                whole = (n - pos) // P
+                if self._fill == 0 and whole >= _BULK_BLOCKS:
+                    self._advance_bulk(x[pos : pos + whole * P], y[pos : pos + whole * P])
+                    pos += whole * P
+                    continue
                 r = min(P - self._fill, n - pos)
                 y[pos : pos + r] += self._tail[self._fill : self._fill + r]
                 self._blk[self._fill : self._fill + r] = x[pos : pos + r]
