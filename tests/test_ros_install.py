@@ -17,6 +17,7 @@ import subprocess
 import sys
 import sysconfig
 import textwrap
+import time
 from pathlib import Path
 
 import pytest
@@ -31,6 +32,7 @@ VENV = Path(sys.prefix)
 SITE = Path(sysconfig.get_paths()["purelib"])  # the ROS wheels, numpy, scipy, ...
 PLAIN_PYTHON = Path(getattr(sys, "_base_executable", sys.executable))
 SUITE_NODES = ("/seat/simulator", "/seat/analyzer")
+SIGTERM_TIMEOUT_S = SIGKILL_TIMEOUT_S = 5.0  # launch's ExecuteProcess defaults
 
 
 def plain_env(extra_pythonpath=()) -> dict:
@@ -221,8 +223,9 @@ def test_installed_bringup_starts_its_nodes_and_ctrl_c_ends_them_cleanly(install
 def test_ros2_launch_emulated_every_node_finishes_cleanly_on_ctrl_c(install, tmp_path):
     """As `ros2 launch seat_bringup suite.launch.py` would run the installed suite: launch
     and its nodes share the terminal's process group; Ctrl-C reaches all of them and launch
-    then sends SIGINT to each node; launch escalates to SIGTERM after 5 s, so each node must
-    have finished ('process has finished cleanly': exit 0, no traceback) by then."""
+    then sends SIGINT to each node; launch escalates to SIGTERM after 5 s and to SIGKILL 5 s
+    later, so each node must have finished ('process has finished cleanly': exit 0, no
+    traceback) before the SIGKILL."""
     prefix, env = install
     code = f"""
         from seat_bringup.suite import load_suite
@@ -252,8 +255,14 @@ def test_ros2_launch_emulated_every_node_finishes_cleanly_on_ctrl_c(install, tmp
         os.killpg(procs[0].pid, signal.SIGINT)  # the terminal
         for p in procs:  # launch's own SIGINT to each process
             p.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + SIGTERM_TIMEOUT_S
+        for p in procs:  # then, as launch does, SIGTERM after 5 s and SIGKILL 5 s later
+            try:
+                p.wait(timeout=max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                p.send_signal(signal.SIGTERM)
         for p in procs:
-            p.wait(timeout=5.0)
+            p.wait(timeout=SIGKILL_TIMEOUT_S)
     finally:
         probe.close()
         for p in procs:
