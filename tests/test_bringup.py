@@ -72,6 +72,18 @@ def test_bringup_dry_run_and_bad_file(tmp_path):
     assert done.returncode == 0, done.stderr
     lines = done.stdout.strip().splitlines()
     assert len(lines) == 4 and sum("__ns:=/seat_b" in line for line in lines) == 2
+    (tmp_path / "user.yaml").write_text("/**:\n  ros__parameters:\n    rate: 200.0\n")
+    pushed = subprocess.run(
+        ["bringup", str(PKG / "config/two_seats.yaml"), "--dry-run", "--namespace", "/rig"]
+        + ["--use-sim-time", "true", "--params-file", str(tmp_path / "user.yaml")],
+        capture_output=True,
+        text=True,
+        timeout=30,
+    )
+    assert pushed.returncode == 0, pushed.stderr
+    lines = pushed.stdout.strip().splitlines()
+    assert sum("__ns:=/rig/seat_b" in line for line in lines) == 2
+    assert all("use_sim_time:=true" in line and "user.yaml" in line for line in lines)
     bad = subprocess.run(
         ["bringup", str(tmp_path / "missing.yaml")], capture_output=True, text=True, timeout=30
     )
@@ -101,3 +113,20 @@ def test_launch_files_parse_and_reference_existing_files(launch):
             and isinstance(node.value, ast.Constant)
         ):
             assert node.value.value in suite.EXECUTABLES
+
+
+def test_launch_arguments_push_the_namespace_and_set_sim_time():
+    s = suite.load_suite(PKG / "config/two_seats.yaml")
+    pushed = s.with_arguments("/rig/", use_sim_time=True)
+    assert [n.namespace for n in pushed.nodes] == ["/rig/seat_a"] * 2 + ["/rig/seat_b"] * 2
+    assert set(pushed.parameters) == {"/rig" + name for name in s.parameters}
+    assert pushed.parameters["/rig/seat_b/simulator"]["K1"] == 45740.0
+    assert all(n.parameters["use_sim_time"] is True for n in pushed.nodes)
+    same = s.with_arguments("", None)
+    assert same.parameters == s.parameters and same.nodes == s.nodes
+    cmd = pushed.nodes[0].command("p.yaml", ("/abs/user.yaml",))
+    i = cmd.index("/abs/user.yaml")
+    assert cmd[i - 1] == "--params-file" and cmd.index("p.yaml") < i  # the user's file wins
+    for bad in ("rig", "/rig//x", "/9rig", "/ri-g"):
+        with pytest.raises(ValueError, match="namespace"):
+            s.with_arguments(bad)
