@@ -125,3 +125,50 @@ def test_bag_info_command(tmp_path):
         ["bag_info", str(tmp_path / "none")], capture_output=True, text=True, timeout=60
     )
     assert bad.returncode == 1 and len(bad.stderr.strip().splitlines()) == 1
+
+
+@pytest.mark.ros
+def test_record_takes_the_qos_of_the_overrides_file(tmp_path):
+    """A reliable publisher; the overrides file makes record_bag's subscription best effort
+    (what the graph shows of it), while another topic keeps the offered QoS."""
+    import signal
+
+    from background_node import BackgroundNode
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from std_msgs.msg import String
+    from waiting import wait_until
+
+    overrides = tmp_path / "qos.yaml"
+    overrides.write_text("/parity/a:\n  reliability: best_effort\n  depth: 7\n")
+    bg = BackgroundNode("parity_pub")
+    pub_a = bg.node.create_publisher(String, "/parity/a", QoSProfile(depth=10))
+    pub_b = bg.node.create_publisher(String, "/parity/b", QoSProfile(depth=10))
+    bg.start()
+    proc = subprocess.Popen(
+        ["record_bag", "/parity/a", "/parity/b", "-o", str(tmp_path / "bag")]
+        + ["--qos-profile-overrides-path", str(overrides), "--quiet"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+
+        def subscription(topic):
+            infos = bg.node.get_subscriptions_info_by_topic(topic)
+            return infos[0].qos_profile if infos else None
+
+        wait_until(
+            lambda: subscription("/parity/a") and subscription("/parity/b"),
+            60,
+            "record_bag's subscriptions",
+        )
+        a, b = subscription("/parity/a"), subscription("/parity/b")
+        assert a.reliability == ReliabilityPolicy.BEST_EFFORT  # (the graph does not show depth)
+        assert b.reliability == ReliabilityPolicy.RELIABLE
+        pub_a.publish(String(data="x"))
+        pub_b.publish(String(data="y"))
+    finally:
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+        bg.close()
+    assert proc.returncode == 0, err
