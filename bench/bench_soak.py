@@ -62,8 +62,9 @@ class Listener(BackgroundNode):
             for s in msg.status:
                 who = STATUSES.get(s.name)
                 if who:
-                    self.diag[who] = (s.level, s.message, {kv.key: kv.value for kv in s.values})
-                    if s.level != 0 and self.collect:  # one entry per kind of message
+                    level = s.level[0] if isinstance(s.level, bytes) else int(s.level)
+                    self.diag[who] = (level, s.message, {kv.key: kv.value for kv in s.values})
+                    if level != 0 and self.collect:  # one entry per kind of message
                         self.warnings[who].add(re.sub(r"[0-9.]+", "N", s.message)[:200])
 
     def values(self, who: str) -> dict:
@@ -216,6 +217,7 @@ def run(args) -> dict:
             if v
         },
         "non_ok_statuses": {k: sorted(v) for k, v in listener.warnings.items()},
+        "load_average": list(os.getloadavg()),
         "work": str(work),
     }
     lost = {s: published - out["analyzer"][s]["received"] for s in TOPICS}
