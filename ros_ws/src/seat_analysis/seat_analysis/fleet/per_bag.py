@@ -52,16 +52,19 @@ def _status(res, settings: dict, doc: dict) -> tuple[str, list[str]]:
 
 
 def bag_facts(path: Path) -> dict:
-    """Start time, size and custom_data of a bag (what a row needs besides the analysis)."""
+    """Start time, size and custom_data of a bag (what a row needs besides the analysis):
+    from its metadata.yaml, else (a bare storage file) from the storage."""
     from seat_common import bag as bag_io
 
     files = [path] if path.is_file() else [f for f in path.rglob("*") if f.is_file()]
     facts = {"size_bytes": sum(f.stat().st_size for f in files), "custom_data": None}
+    if path.is_dir() and (path / "metadata.yaml").is_file():
+        info = bag_io.read_metadata(path)
+        facts["start_ns"] = int(info.start_ns) if info.message_count else 0
+        facts["custom_data"] = info.custom_data
+        return facts
     with bag_io.open_bag(path) as bag:
         facts["start_ns"] = int(bag.start_ns)
-    meta = path / "metadata.yaml" if path.is_dir() else None
-    if meta is not None and meta.is_file():
-        facts["custom_data"] = bag_io.read_metadata(path).custom_data
     return facts
 
 

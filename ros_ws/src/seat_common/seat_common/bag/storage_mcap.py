@@ -8,8 +8,9 @@ goes into a ``rosbag2`` metadata record when the file is opened (custom data, di
 again when it is closed (everything), as rosbag2 does.
 
 Reading: mcap's ``SeekingReader`` with CRC validation for the summary and for messages in
-log-time order; :meth:`McapFileReader.chunks` hands whole chunks (CRC-checked and
-decompressed by mcap) to the bulk decoders. A CRC of 0 means "not computed" (MCAP spec):
+log-time order; :meth:`McapFileReader.chunks` hands whole chunks (decompressed by
+mcap, CRC-checked as mcap checks them, with ISA-L's crc32: the same CRC-32, a few times
+faster than zlib's) to the bulk decoders. A CRC of 0 means "not computed" (MCAP spec):
 such chunks (rosbags, older writers) are read unchecked.
 """
 
@@ -248,9 +249,10 @@ class McapFileReader:
         """(chunk index, decompressed CRC-checked content, the message index records after
         the chunk) of every chunk in file order; with ``channels``, only chunks that may
         hold one of them."""
+        from isal.isal_zlib import crc32
         from mcap.data_stream import ReadDataStream
         from mcap.records import Chunk
-        from mcap.stream_reader import get_chunk_data_stream
+        from mcap.stream_reader import CRCValidationError, get_chunk_data_stream
 
         wanted = None if channels is None else set(channels)
         for index in self.chunk_indexes:
@@ -260,10 +262,18 @@ class McapFileReader:
             try:
                 self._fh.seek(index.chunk_start_offset + 9)  # past opcode and length
                 chunk = Chunk.read(ReadDataStream(self._fh))
-                stream, size = get_chunk_data_stream(chunk, validate_crc=True)
-                if size != index.uncompressed_size:
-                    raise ValueError(f"{size} bytes where the index says {index.uncompressed_size}")
-                data = stream.read(size)
+                if chunk.compression:  # decompressed by mcap; an uncompressed one as read
+                    stream, size = get_chunk_data_stream(chunk, validate_crc=False)
+                    data = stream.read(size)
+                else:
+                    data = chunk.data
+                if len(data) != index.uncompressed_size:
+                    raise ValueError(
+                        f"{len(data)} bytes where the index says {index.uncompressed_size}"
+                    )
+                # the chunk CRC as mcap checks it (0: not computed), with ISA-L's crc32
+                if chunk.uncompressed_crc and crc32(data) != chunk.uncompressed_crc:
+                    raise CRCValidationError(chunk.uncompressed_crc, crc32(data), chunk)
                 self._fh.seek(index.chunk_start_offset + index.chunk_length)
                 message_index = self._fh.read(index.message_index_length)
             except Exception as exc:
