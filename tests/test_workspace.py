@@ -17,7 +17,7 @@ PACKAGES = ("seat_common", "seat_sim", "seat_analysis", "seat_optimizer", "seat_
 INTERFACE_EXECUTABLES = {
     "seat_common": set(),
     "seat_sim": {"simulator", "simulate", "calibrate"},
-    "seat_analysis": {"analyzer", "analyze_bag"},
+    "seat_analysis": {"analyzer", "analyze_bag", "analyze_fleet"},
     "seat_optimizer": {"optimizer", "optimize"},
     "seat_bringup": {"record_bag", "play_bag", "demo", "bringup"},
 }
