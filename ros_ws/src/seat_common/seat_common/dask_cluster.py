@@ -56,7 +56,7 @@ def dask_client(
         n_workers=workers,
         threads_per_worker=1,
         processes=processes,
-        dashboard_address=None,
+        dashboard_address=":0",  # its HTTP endpoints on a free port (no bokeh dashboard)
         scheduler_port=0,
         silence_logs=logging.ERROR,
     )
