@@ -256,7 +256,7 @@ def test_hypervolume_against_the_reference_front():
     hv = st.hypervolume_report(ctx, s, g, v, st.decide(ctx, s, v))
     assert hv["reference_points"] > 1 and hv["reference_evaluations"] == 1600
     assert hv["ratio"] == pytest.approx(hv["verified"] / hv["reference"])
-    assert 0 < hv["ratio"] <= 1.0
+    assert 0 <= hv["ratio"] <= 1.0  # 0: no verified design dominates the base seat
     # the stricter variant: normalised by the reference front's own ideal and nadir
     _, F_ref, _ = reference_front(ctx.config)
     lo, hi = F_ref.min(axis=0), F_ref.max(axis=0)

@@ -17,7 +17,7 @@ from std_msgs.msg import Float64
 from std_srvs.srv import Trigger
 
 from seat_common.topics import STANDARD_GRAVITY
-from seat_sim import model
+from seat_sim import rig
 from seat_sim.params import SeatParams
 
 pytestmark = pytest.mark.ros
@@ -204,8 +204,10 @@ def test_k1_change_changes_the_cushion_response(sim):
     proc, probe = sim
     seat = SeatParams()
     stiff = seat.replace(K1=120000.0)
-    before_exact = abs(complex(model.frequency_response(seat, FREQ)))
-    after_exact = abs(complex(model.frequency_response(stiff, FREQ)))
+    # the settled 5 mm dwell of the friction model (what the node runs), r.m.s. ratio
+    before_exact, after_exact = (
+        float(rig.sine_dwell_transmissibility(p, [FREQ], 0.005)[0]) for p in (seat, stiff)
+    )
     assert abs(after_exact - before_exact) > 0.1 * before_exact
 
     def enough(since_ns):
@@ -273,7 +275,7 @@ def test_diagnostics(sim):
     probe.clear()
     level, message, values = probe.wait_until(full_window, 30.0, "a status after 1 s of run")
     assert DIAG_KEYS <= set(values)
-    assert values["excitation"] == "sine" and values["friction"] == "equivalent"
+    assert values["excitation"] == "sine" and values["friction"] == SeatParams().friction
     assert values["nan_guards"] == "0"
     assert float(values["frequency_hz"]) == FREQ
     # the last second (500 samples) is two whole periods of the 2 Hz floor sine: exactly

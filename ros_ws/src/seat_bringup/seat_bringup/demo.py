@@ -37,11 +37,13 @@ from std_srvs.srv import Trigger
 from seat_common.cli import CliError, CliParser, check_inputs_kept, enclosing_bag, print_error
 from seat_common.settings import check_setting
 from seat_optimizer.presets import PRESETS
+from seat_optimizer.settings import OPTIMIZER_SETTINGS
 from seat_sim import simulation
 
 from . import report
 
 PROG = "demo"
+OPTIMIZER_FRICTION = OPTIMIZER_SETTINGS["friction"].default
 # the optimizer's improved pipeline (GP surrogate with infill rounds), as ROS parameters
 IMPROVED_PIPELINE = PRESETS["improved"]
 NS = "/seat"
@@ -428,6 +430,10 @@ def run(args, out: Path) -> int:
     sim_params = [
         "-p",
         f"rate:={args.rate}",
+        # the seat the optimizer verifies its answers on: the default seat in the
+        # optimizer's friction mode, so before, after and the verification agree
+        "-p",
+        f"friction:={OPTIMIZER_FRICTION}",
         "-p",
         "excitation:=rms_sweep",
         "-p",

@@ -17,19 +17,20 @@ from seat_common.settings import SettingSpec, check_setting, coerce, spec_table
 from seat_common.topics import STANDARD_GRAVITY
 
 FRICTION_MODES = ("none", "equivalent", "coulomb")
+AIR_SPRING_MODELS = ("levelled", "constant")
 
 _S = SettingSpec
 # Defaults: the calibrated default seat (config/default_seat.yaml, `calibrate` on the paper's
 # Table 1). Ranges are physical plausibility limits, not design bounds (Eq. 16 is narrower and
 # lives in the optimizer).
 PARAM_SPECS: dict[str, SettingSpec] = spec_table(
-    _S("K1", 31401.0, "N/m", "air spring stiffness (paper K1)", 1.0e3, 1.0e6),
-    _S("C1", 3623.6, "N s/m", "damper damping coefficient (paper C1)", 0.0, 1.0e5),
-    _S("K2", 50000.0, "N/m", "cushion equivalent stiffness (paper K2)", 1.0e3, 1.0e6),
-    _S("C2", 145.96, "N s/m", "cushion equivalent damping (paper C2)", 0.0, 2.0e4),
+    _S("K1", 21660.0, "N/m", "air spring stiffness (paper K1)", 1.0e3, 1.0e6),
+    _S("C1", 3598.0, "N s/m", "damper damping coefficient (paper C1)", 0.0, 1.0e5),
+    _S("K2", 56470.0, "N/m", "cushion equivalent stiffness (paper K2)", 1.0e3, 1.0e6),
+    _S("C2", 336.1, "N s/m", "cushion equivalent damping (paper C2)", 0.0, 2.0e4),
     _S(
         "frame_mass",
-        17.41,
+        27.0,
         "kg",
         "suspended seat frame mass m1 (frame, backrest, cushion pan)",
         1.0,
@@ -50,10 +51,11 @@ PARAM_SPECS: dict[str, SettingSpec] = spec_table(
     _S("mu", 0.1, "1", "friction coefficient at the sliding joint B", 0.0, 0.9),
     _S(
         "friction",
-        "equivalent",
+        "coulomb",
         "-",
-        "friction model: none (paper's original model), equivalent "
-        "(paper's linear friction damping), coulomb (nonlinear slider friction)",
+        "friction model: coulomb (slider friction mu N, N from the scissor mechanics "
+        "with gravity and the dynamic load; stick and slip), none (paper's original "
+        "model), equivalent (paper's Eq. 11 linear friction damping)",
         choices=FRICTION_MODES,
     ),
     _S(
@@ -66,7 +68,7 @@ PARAM_SPECS: dict[str, SettingSpec] = spec_table(
     ),
     _S(
         "presliding_displacement",
-        2.0e-4,
+        1.0e-3,
         "m",
         "coulomb mode: relative travel at which slider friction is fully developed "
         "(stick stiffness = friction force / this)",
@@ -89,6 +91,55 @@ PARAM_SPECS: dict[str, SettingSpec] = spec_table(
         "gravitational acceleration (loads the slider)",
         0.0,
         20.0,
+    ),
+    _S(
+        "air_spring",
+        "levelled",
+        "-",
+        "air spring model: levelled (self-levelling, polytropic gas: K1 follows the load "
+        "and the ride height), constant (K1 at every load and height, the paper's model)",
+        choices=AIR_SPRING_MODELS,
+    ),
+    _S(
+        "air_spring_area",
+        6.4e-3,
+        "m^2",
+        "levelled air spring: effective area at the reference height",
+        1.0e-4,
+        0.1,
+    ),
+    _S(
+        "air_spring_area_gradient",
+        -0.016,
+        "m^2/m",
+        "levelled air spring: change of effective area per metre of spring extension "
+        "(negative: the area shrinks as the spring extends, as in a convoluted bellows)",
+        -1.0,
+        1.0,
+    ),
+    _S(
+        "polytropic_index",
+        1.4,
+        "1",
+        "levelled air spring: polytropic index of the gas (1 isothermal, 1.4 adiabatic)",
+        1.0,
+        1.67,
+    ),
+    _S(
+        "reference_load_mass",
+        50.0,
+        "kg",
+        "load_mass at which K1 is the air spring's stiffness (levelled air spring)",
+        1.0,
+        300.0,
+    ),
+    _S(
+        "reference_height",
+        0.215,
+        "m",
+        "suspension_height at which K1 is the air spring's stiffness (levelled air spring)",
+        0.005,
+        2.0,
     ),
 )
 
@@ -118,6 +169,12 @@ class SeatParams:
     stroke: float = _default("stroke")
     buffer_stiffness: float = _default("buffer_stiffness")
     gravity: float = _default("gravity")
+    air_spring: str = _default("air_spring")
+    air_spring_area: float = _default("air_spring_area")
+    air_spring_area_gradient: float = _default("air_spring_area_gradient")
+    polytropic_index: float = _default("polytropic_index")
+    reference_load_mass: float = _default("reference_load_mass")
+    reference_height: float = _default("reference_height")
 
     def __post_init__(self):
         for f in fields(self):
@@ -130,6 +187,10 @@ class SeatParams:
         alpha = math.asin(self.suspension_height / (self.l1 + self.l2))
         if self.mu * math.tan(alpha) >= 0.95:
             raise ValueError("mu*tan(alpha) >= 0.95: the scissor would self-lock")
+        if self.air_spring == "levelled":
+            from .air_spring import state
+
+            state(self)  # refuses a spring without a positive area, volume or stiffness
 
     def replace(self, **changes) -> SeatParams:
         return dataclasses.replace(self, **changes)
