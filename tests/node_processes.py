@@ -21,7 +21,10 @@ def start_node(executable, *ros_args):
 
 
 def stop_node(proc, timeout=10):
-    """SIGINT (a clean rclpy shutdown), then kill if needed; (exit code, output)."""
+    """SIGINT (a clean rclpy shutdown), then kill if needed; (exit code, output). Again on
+    a stopped node (a failing test's message, then the fixture): the same answer."""
+    if getattr(proc, "output", None) is not None:
+        return proc.returncode, proc.output
     if proc.poll() is None:
         proc.send_signal(signal.SIGINT)
         try:
@@ -30,9 +33,9 @@ def stop_node(proc, timeout=10):
             proc.kill()
             proc.wait()
     proc.log.seek(0)
-    text = proc.log.read()
+    proc.output = proc.log.read()
     proc.log.close()
-    return proc.returncode, text
+    return proc.returncode, proc.output
 
 
 def call_service(node, srv_type, name, request, timeout=30.0, resend_after=3.0):
