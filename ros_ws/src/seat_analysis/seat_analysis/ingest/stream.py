@@ -19,7 +19,7 @@ _GAP_PERIODS = 1.5  # an interval longer than this (in periods) is a gap (drop)
 _DEFAULT_GAP_PERIODS = 5.0  # default max_interp_gap_s in periods of each stream
 _FIR_ATTEN_DB = 80.0
 JUMP_BACK_S = 0.1  # a stamp this far [s] before the newest accepted one is a jump back
-_IRREGULAR = 0.1  # an interval deviating more than this from the period is irregular
+_IRREGULAR = 0.1  # |d2 - d1| / (d2 + d1) above this: two intervals differ (interleaving)
 
 
 class Stream:
