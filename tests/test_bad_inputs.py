@@ -24,6 +24,7 @@ from seat_sim.params import SeatParams
 G = 9.80665
 FS = 500.0
 BIN = Path(sys.executable).parent
+LINEAR = SeatParams(friction="equivalent")  # a linear seat: one resonance to compare
 
 
 def _records(seconds: float = 120.0, seed: int = 3):
@@ -31,7 +32,7 @@ def _records(seconds: float = 120.0, seed: int = 3):
     floor, _ = excitations.BandLimitedRandom(FS, 0.5, 20.0, 1.0, seed=seed).generate(
         int(seconds * FS)
     )
-    seat = model.simulate(SeatParams(), floor, FS).cushion_acceleration
+    seat = model.simulate(LINEAR, floor, FS).cushion_acceleration
     t = 100.0 + np.arange(floor.size) / FS
     return t, floor + G, seat + G
 
@@ -79,7 +80,7 @@ def nan_floor():
 def two_publishers():  # a second, softer seat publishes on the seat topic, 0.3 period later
     t, f, s = _records()
     floor, _ = excitations.BandLimitedRandom(FS, 0.5, 20.0, 1.0, seed=3).generate(t.size)
-    other = model.simulate(SeatParams(K1=25000.0), floor, FS).cushion_acceleration + G
+    other = model.simulate(LINEAR.replace(K1=25000.0), floor, FS).cushion_acceleration + G
     ts = np.concatenate([t, t + 0.3 / FS])
     order = np.argsort(ts, kind="stable")
     return t, f, ts[order], np.concatenate([s, other])[order]
