@@ -17,6 +17,7 @@ pytestmark = pytest.mark.unit
 
 OPTIMIZE = str(Path(__file__).resolve().parents[1] / ".venv" / "bin" / "optimize")
 SMALL = {
+    "problem": "paper",
     "samples": 12,
     "ga_population": 10,
     "ga_generations": 5,

@@ -35,6 +35,7 @@ TABLES = json.loads(
 pytestmark = pytest.mark.unit
 
 SMALL = {
+    "problem": "paper",
     "samples": 12,
     "ga_population": 10,
     "ga_generations": 5,
@@ -68,8 +69,8 @@ def _without_timing(res: dict) -> dict:
 
 @pytest.fixture(scope="module")
 def paper_run():
-    """One run of the paper's configuration (defaults) on the linear model."""
-    return pl.run_optimization(pl.OptimizerConfig())
+    """One run of the paper's configuration (preset `paper`) on the linear model."""
+    return pl.run_optimization(pl.OptimizerConfig.preset("paper"))
 
 
 # --------------------------------------------------------------------------- problem
@@ -338,7 +339,7 @@ def test_absurd_configs_are_refused_with_a_reason():
     with pytest.raises(ValueError, match="tensor"):
         pl.OptimizerConfig(ga_population=10000, samples=5000, accuracy_seeds=100)
     with pytest.raises(ValueError, match="linear friction mode"):
-        pl.OptimizerConfig(friction="coulomb", reference_front=True)
+        pl.OptimizerConfig(problem="paper", friction="coulomb", reference_front=True)
     with pytest.raises(ValueError, match="K1_min"):
         pl.OptimizerConfig(K1_min_N_per_mm=90.0, K1_max_N_per_mm=20.0)
     with pytest.raises(ValueError, match="unknown optimizer setting"):
@@ -506,7 +507,7 @@ def test_paper_configuration_on_the_linear_model(paper_run):
 
 def test_settings_table_matches_the_papers_tables():
     # the one home of the paper's defaults, against ../shared/paper/tables.json
-    cfg = pl.OptimizerConfig()
+    cfg = pl.OptimizerConfig.preset("paper")
     t3, ga = TABLES["table3_gabp"], TABLES["nsga2"]
     assert {k: cfg[k] for k in t3 if k != "training_samples"} == {
         k: v for k, v in t3.items() if k != "training_samples"
@@ -521,8 +522,9 @@ def test_settings_table_matches_the_papers_tables():
             var
         ]
     assert space_.space_from_settings(cfg) == space_.DesignSpace()
-    assert settings.default_settings() == cfg.to_dict()
+    assert {**settings.default_settings(), "problem": "paper"} == cfg.to_dict()
     assert cfg.problem == "paper" and cfg.surrogate == "gabp"
+    assert pl.OptimizerConfig().problem == "comfort"  # the default problem
 
 
 def test_presets_are_named_override_sets():
@@ -530,7 +532,7 @@ def test_presets_are_named_override_sets():
     assert imp == pl.OptimizerConfig.preset("improved", seed=3)
     changed = {k for k, v in imp.items() if v != pl.OptimizerConfig()[k]}
     assert changed == set(config.PRESETS["improved"]) - {"gp_kernel"} | {"seed"}
-    assert pl.OptimizerConfig.preset("paper") == pl.OptimizerConfig()
+    assert pl.OptimizerConfig.preset("paper") == pl.OptimizerConfig(problem="paper")
     for name in config.PRESETS:  # every preset is valid against the table
         pl.OptimizerConfig.preset(name)
     # 20 LHS samples + 6 rounds x 5 infill + 30 verified = the paper's 80 true simulations

@@ -39,6 +39,7 @@ BIN = Path(__file__).resolve().parents[1] / ".venv" / "bin"
 NS = "/seat"
 STATUS = "seat_optimizer: optimizer"
 SMALL = {
+    "problem": "paper",
     "samples": 12,
     "ga_population": 10,
     "ga_generations": 5,
@@ -54,6 +55,7 @@ SMALL = {
 }
 # the paper's sizes, with GA and BP long enough that a run cannot end before the cancel
 LONG = {
+    "problem": "paper",
     "samples": 30,
     "ga_population": 50,
     "ga_generations": 2000,

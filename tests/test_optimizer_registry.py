@@ -21,6 +21,7 @@ from seat_optimizer.surrogates import SURROGATES, Surrogate
 pytestmark = pytest.mark.unit
 
 SMALL = {
+    "problem": "paper",
     "samples": 20,
     "accuracy_seeds": 2,
     "cv_folds": 4,

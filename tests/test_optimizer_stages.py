@@ -26,6 +26,7 @@ from seat_sim.params import SeatParams
 pytestmark = pytest.mark.unit
 
 SMALL = {
+    "problem": "paper",
     "samples": 12,
     "ga_population": 10,
     "ga_generations": 5,
@@ -158,7 +159,7 @@ def test_infill_adds_simulated_proposals_with_the_proposing_models_predictions()
 
 
 def test_dedupe_drops_designs_already_simulated():
-    space = build_problem(pl.OptimizerConfig()).space
+    space = build_problem(pl.OptimizerConfig.preset("paper")).space
     old = np.array([[30.0, 5.0, 20.0, 1.0]])
     new = np.array([[30.0, 5.0, 20.0, 1.0], [40.0, 5.0, 20.0, 1.0], [40.0, 5.0, 20.0, 1.0]])
     assert list(dedupe(new, old, space)) == [1]

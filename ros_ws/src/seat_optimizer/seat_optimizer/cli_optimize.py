@@ -2,10 +2,15 @@
 
     optimize --config cfg.yaml --seed 3 --json out/opt.json --plot out/opt.png
 
-Settings (settings.OPTIMIZER_SETTINGS; defaults = the paper's configuration) come from the
-defaults, then --improved (config.PRESETS["improved"]: GP surrogate with infill rounds; the
-config file's own values win), then --config (a ROS 2 params file, e.g. the node's, or a
-plain mapping; config.load_config_file), then -p NAME=VALUE, then --seed. The whole set is
+    optimize --problem comfort --input EM3 --improved --json out/o.json
+    optimize --problem comfort --input bags/em6_random --improved
+
+Settings (settings.OPTIMIZER_SETTINGS; defaults = the comfort problem with the paper's
+pipeline settings) come from the defaults, then --improved (config.PRESETS["improved"]: GP
+surrogate with infill rounds; the config file's own values win), then --config (a ROS 2
+params file, e.g. the node's, or a plain mapping; config.load_config_file), then
+-p NAME=VALUE, then --seed, --problem and --input (the `seed`, `problem` and `input`
+settings). The whole set is
 validated by the core (absurd sizes are refused with its reason). Same settings and seed,
 same result.
 
@@ -31,6 +36,7 @@ from seat_common.settings import parse_overrides
 
 from . import pipeline
 from .config import PRESETS, OptimizerConfig, load_config_file
+from .problems import PROBLEMS
 from .settings import OPTIMIZER_SETTINGS, default_settings
 
 PROG = "optimize"
@@ -40,8 +46,8 @@ BAR_WIDTH = 30
 def build_parser() -> argparse.ArgumentParser:
     p = CliParser(
         prog=PROG,
-        description="GA-BP surrogate + NSGA-II optimisation of the seat's "
-        "K1, C1, K2, C2 (the optimizer node's pipeline, without ROS).",
+        description="Surrogate + NSGA-II optimisation of the seat's K1, C1, K2, C2, "
+        "verified on the true model (the optimizer node's pipeline, without ROS).",
     )
     p.add_argument(
         "--config",
@@ -62,6 +68,17 @@ def build_parser() -> argparse.ArgumentParser:
         "--improved",
         action="store_true",
         help="GP surrogate with infill rounds at the paper's simulation budget",
+    )
+    p.add_argument(
+        "--problem",
+        choices=PROBLEMS.names(),
+        help="the problem (default comfort: SEAT under --input within a seat's limits; "
+        "paper: the paper's TR and f)",
+    )
+    p.add_argument(
+        "--input",
+        metavar="EM1..EM9|BAG_DIR",
+        help="comfort: the floor input, an ISO 7096 class or a bag with the floor acceleration",
     )
     p.add_argument("--json", metavar="FILE", help="write the result JSON here")
     p.add_argument("--plot", metavar="PNG", help="write the figure here")
@@ -100,10 +117,13 @@ def configure(args: argparse.Namespace) -> OptimizerConfig:
         # the file's settings: those it moved off the defaults (they win over --improved)
         values.update({k: v for k, v in file_values.items() if v != defaults[k]})
     p_values = _overrides(args.overrides)
-    if args.seed is not None:
-        if "seed" in p_values and p_values["seed"] != args.seed:
-            raise CliError("seed is given both as --seed and as -p")
-        p_values["seed"] = args.seed
+    for name in ("seed", "problem", "input"):
+        flag = getattr(args, name)
+        if flag is None:
+            continue
+        if name in p_values and p_values[name] != flag:
+            raise CliError(f"{name} is given both as --{name} and as -p")
+        p_values[name] = flag
     values.update(p_values)
     return OptimizerConfig.from_mapping(values)
 
@@ -159,6 +179,17 @@ def summary_text(result: dict) -> str:
     sur = result.get("surrogate") or {}
     r2 = (sur.get("tr") or {}).get("r2")
     total = (result.get("timing_s") or {}).get("total")
+    if "seat" in sim:  # the comfort problem
+        r2 = (sur.get("seat") or {}).get("r2")
+        unmet = [c["name"] for c in result.get("constraints") or [] if not c["met"]]
+        return (
+            f"{PROG}: selected {design or 'none'} (N/mm, N s/mm): SEAT {_f(sim.get('seat'))}, "
+            f"travel {_f(sim.get('travel_mm'))} mm r.m.s.; baseline SEAT "
+            f"{_f(base.get('seat'))}, travel {_f(base.get('travel_mm'))} mm; "
+            f"{'constraints met' if not unmet else 'NOT met: ' + ', '.join(unmet)}; "
+            f"{len(result.get('pareto_front') or [])} front designs, surrogate R2(seat) "
+            f"{_f(r2, '.3f')}, {_f(total, '.2f')} s"
+        )
     return (
         f"{PROG}: selected {design or 'none'} (N/mm, N s/mm): TR {_f(sim.get('tr'))} at "
         f"{_f(sim.get('f_hz'))} Hz; baseline TR {_f(base.get('tr'))} at "

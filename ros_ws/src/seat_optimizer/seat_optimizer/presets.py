@@ -1,6 +1,7 @@
-"""Named override sets of the optimizer's defaults (the paper's configuration), checked
-against the settings table when a config is made from them (`config.OptimizerConfig.preset`).
-Plain data: importing it costs nothing (the demo reads it)."""
+"""Named override sets of the optimizer's defaults (the comfort problem with the paper's
+pipeline settings), checked against the settings table when a config is made from them
+(`config.OptimizerConfig.preset`). Plain data: importing it costs nothing (the demo reads
+it)."""
 
 from __future__ import annotations
 
@@ -12,7 +13,8 @@ from typing import Any
 # 20 LHS samples + 6 rounds x 5 infill + 30 verified = 80
 PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
     {
-        "paper": MappingProxyType({}),
+        # the paper's configuration: its problem (TR, f) with the defaults (GA-BP, Table 3)
+        "paper": MappingProxyType({"problem": "paper"}),
         "improved": MappingProxyType(
             {
                 "surrogate": "gp",

@@ -24,9 +24,10 @@ _SEAT = (
         "friction",
         "equivalent",
         "-",
-        "friction model of the true model: none, equivalent "
+        "paper problem: friction model of the true model: none, equivalent "
         "(paper's linear friction damping), coulomb (nonlinear; objectives from a simulated "
-        "rig sweep read by the seat_analysis estimator)",
+        "rig sweep read by the seat_analysis estimator); the comfort problem always runs "
+        "the friction model (coulomb)",
         choices=FRICTION_MODES,
     ),
     SettingSpec(
@@ -269,6 +270,8 @@ _PIPELINE = (
     ),
 )
 
+DEFAULT_PROBLEM = "comfort"  # the paper's problem is the preset `paper`
+
 # refusal limits of the combined sizes (each setting's own range is in the table)
 MAX_SURROGATE_EVALS = 1e7  # NSGA-II: population x generations per run
 MAX_REFERENCE_EVALS = 1e8  # reference NSGA-II on the exact model
@@ -287,7 +290,7 @@ def _choice(what: str, registry, default: str) -> SettingSpec:
 
 
 def _build_table() -> dict[str, SettingSpec]:
-    specs = [_choice("problem", PROBLEMS, "paper"), *_SEAT]
+    specs = [_choice("problem", PROBLEMS, DEFAULT_PROBLEM), *_SEAT]
     for cls in PROBLEMS.classes():
         specs += cls.settings
     specs += [*_RUN, _choice("surrogate", SURROGATES, "gabp")]
