@@ -1,13 +1,16 @@
 """`demo [--output DIR]`: the suite end to end, as real ROS 2 nodes talking over DDS.
 
 1. starts the simulator (default seat, the paper's rig sweep, faster than real time with
-   /clock), the analyzer, the optimizer and record_bag as separate processes;
-2. measures each sweep from rest: stops the simulator, restarts its sweep, resets the
+   /clock), the analyzer, the optimizer (comfort problem under `--input`) and record_bag as
+   separate processes;
+2. measures each stage from rest: stops the simulator, restarts its excitation, resets the
    analyzer once the samples in flight have reached it, starts the simulator; shows live
-   progress (excitation frequency, peak TR / resonance, samples);
+   progress (excitation frequency, peak TR / resonance, samples). Per seat two stages: the
+   rig sweep (the TR curve) and the floor input (an ISO 7096 class, or a bag replayed):
+   SEAT, a_w, VDV and the suspension travel;
 3. calls the optimizer's `optimize` service, then `apply` (which sets the simulator's
-   parameters through its set_parameters service), restarts the sweep and measures the
-   optimized seat with the same analyzer;
+   parameters through its set_parameters service), and measures the optimized seat in the
+   same two stages with the same analyzer;
 4. writes to DIR the recorded bag, summary.json, PNG figures and report.md.
 
 Exits non-zero with one clear line when a stage fails (a node that does not come up, a
@@ -30,18 +33,21 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.parameter_client import AsyncParameterClient
 from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
 from seat_common.cli import CliError, CliParser, check_inputs_kept, enclosing_bag, print_error
 from seat_optimizer.presets import PRESETS
+from seat_optimizer.problems.floor_input import is_em_class
 from seat_optimizer.settings import OPTIMIZER_SETTINGS
 
 from . import report
 
 PROG = "demo"
-OPTIMIZER_FRICTION = OPTIMIZER_SETTINGS["friction"].default
+OPTIMIZER_FRICTION = "coulomb"  # the comfort problem's true model: the friction model
+INPUT_SEED = OPTIMIZER_SETTINGS["input_seed"].default  # the optimizer's EM realisation
 # the optimizer's improved pipeline (GP surrogate with infill rounds), as ROS parameters
 IMPROVED_PIPELINE = PRESETS["improved"]
 NS = "/seat"
@@ -202,6 +208,41 @@ def call(node: Monitor, procs: Processes, name: str, timeout_s: float) -> str:
     return res.message
 
 
+def input_stage(spec: str, duration_s: float) -> dict:
+    """The simulator parameters, length [s] and label of the floor-input stage: an EM class
+    (the optimizer's realisation: same rate and seed) or a bag replayed once."""
+    if is_em_class(spec):
+        if not duration_s >= 20.0:
+            raise ValueError("need --input-duration >= 20")
+        key = spec.strip().upper()
+        params = {"excitation": "em", "em_class": key, "seed": int(INPUT_SEED)}
+        return {"params": params, "duration_s": float(duration_s), "label": key}
+    from seat_sim.excitations.replay import load_replay
+
+    bag_dir = str(Path(spec).resolve())
+    samples, fs = load_replay(bag_dir, OPTIMIZER_SETTINGS["input_topic"].default)
+    params = {"excitation": "replay", "replay_bag": bag_dir}
+    return {"params": params, "duration_s": (len(samples) - 1) / fs, "label": bag_dir}
+
+
+def set_simulator(node: Monitor, procs: Processes, values: dict, timeout_s: float = 30.0):
+    """Set simulator parameters through its set_parameters service (all must be accepted)."""
+    client = AsyncParameterClient(node, f"{NS}/simulator")
+    if not client.wait_for_services(timeout_sec=timeout_s):
+        raise DemoError(
+            f"the simulator's parameter services are not available{procs.tail('simulator')}"
+        )
+    future = client.set_parameters([Parameter(k, value=v) for k, v in values.items()])
+    spin_until(
+        node, future.done, timeout_s, "the simulator did not answer set_parameters", procs.check
+    )
+    refused = [
+        f"{k}: {r.reason}" for k, r in zip(values, future.result().results) if not r.successful
+    ]
+    if refused:
+        raise DemoError(f"the simulator refused {'; '.join(refused)}")
+
+
 class Processes:
     """The suite's node processes, their logs in DIR/logs."""
 
@@ -344,6 +385,13 @@ def _one_sweep(node, procs, name, sweep_s, seat, timeout_s, quiet) -> report.Sta
     return st
 
 
+def _comfort(st: report.StageMeasurement) -> str:
+    return (
+        f"SEAT {st.value('seat_value'):.3f}, seat a_w {st.value('seat_aw'):.3f} m/s^2, VDV "
+        f"{st.value('seat_vdv'):.3f} m/s^1.75 ({_intake(st)})"
+    )
+
+
 def _intake(st: report.StageMeasurement) -> str:
     text = (
         f"{int(st.value('samples'))} aligned samples, {int(st.value('gaps'))} gaps, "
@@ -367,6 +415,18 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--speed", type=float, default=3.0, help="simulated seconds per wall second (default 3)"
     )
+    ap.add_argument(
+        "--input",
+        default=OPTIMIZER_SETTINGS["input"].default,
+        help="floor input the seat is optimized for: an ISO 7096 class EM1..EM9 or a bag "
+        f"directory (default {OPTIMIZER_SETTINGS['input'].default})",
+    )
+    ap.add_argument(
+        "--input-duration",
+        type=float,
+        default=120.0,
+        help="simulated seconds of an EM class input per stage (a bag: its length)",
+    )
     ap.add_argument("--optimize-timeout", type=float, default=600.0)
     ap.add_argument(
         "--paper-pipeline",
@@ -378,6 +438,10 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     if not (args.sweep_duration >= 20 and args.rate >= 100 and args.speed > 0):
         return print_error(PROG, "need --sweep-duration >= 20, --rate >= 100, --speed > 0", 2)
+    try:
+        args.input_stage = input_stage(args.input, args.input_duration)
+    except ValueError as exc:
+        return print_error(PROG, exc)
     out = Path(args.output)
     try:  # the demo reads the bag it records; it writes into no other bag
         check_inputs_kept({"output": out}, [enclosing_bag(out)])
@@ -427,11 +491,10 @@ def run(args, out: Path) -> int:
         )
         procs.start("simulator", ["simulator", "--ros-args", *sim_params])
         procs.start("analyzer", ["analyzer", "--ros-args", "-p", "use_sim_time:=true"])
-        opt_params = (
-            []
-            if args.paper_pipeline
-            else [arg for k, v in IMPROVED_PIPELINE.items() for arg in ("-p", f"{k}:={v}")]
-        )
+        opt_values = {"input": args.input_stage["params"].get("replay_bag", args.input)}
+        if not args.paper_pipeline:
+            opt_values.update(IMPROVED_PIPELINE)
+        opt_params = [arg for k, v in opt_values.items() for arg in ("-p", f"{k}:={v}")]
         procs.start("optimizer", ["optimizer", "--ros-args", *opt_params])
         procs.start(
             "record_bag",
@@ -496,13 +559,30 @@ def run(args, out: Path) -> int:
         timing["sweep_before"] = time.monotonic() - t
         print(
             f"{PROG}: default seat: peak TR {before.value('peak_transmissibility'):.3f} at "
-            f"{before.value('resonance_frequency_hz'):.3f} Hz, SEAT "
-            f"{before.value('seat_value'):.3f} ({_intake(before)})",
+            f"{before.value('resonance_frequency_hz'):.3f} Hz ({_intake(before)})",
             flush=True,
         )
+        stage = args.input_stage
+        input_timeout = stage["duration_s"] / args.speed * 4 + 60
+        print(f"{PROG}: stage 1b: floor input {stage['label']} on the default seat", flush=True)
+        t = time.monotonic()
+        set_simulator(node, procs, stage["params"])
+        before_input = measure(
+            node,
+            procs,
+            "before_input",
+            stage["duration_s"],
+            default_seat,
+            input_timeout,
+            args.quiet,
+        )
+        timing["input_before"] = time.monotonic() - t
+        print(f"{PROG}: default seat under {stage['label']}: {_comfort(before_input)}", flush=True)
 
+        pipeline_name = "GA-BP" if args.paper_pipeline else "GP + infill"
         print(
-            f"{PROG}: stage 2: calling the optimizer ({'GA-BP' if args.paper_pipeline else 'GP + infill'} surrogate, NSGA-II)",
+            f"{PROG}: stage 2: calling the optimizer (comfort problem under "
+            f"{stage['label']}, {pipeline_name} surrogate, NSGA-II)",
             flush=True,
         )
         t = time.monotonic()
@@ -528,8 +608,16 @@ def run(args, out: Path) -> int:
             "C2": params.get("C2_Ns_per_mm", math.nan) * 1e3,
         }
 
-        print(f"{PROG}: stage 3: rig sweep on the optimized seat", flush=True)
+        print(f"{PROG}: stage 3: floor input {stage['label']} on the optimized seat", flush=True)
         t = time.monotonic()
+        after_input = measure(
+            node, procs, "after_input", stage["duration_s"], applied, input_timeout, args.quiet
+        )
+        timing["input_after"] = time.monotonic() - t
+        print(f"{PROG}: optimized seat under {stage['label']}: {_comfort(after_input)}", flush=True)
+        print(f"{PROG}: stage 3b: rig sweep on the optimized seat", flush=True)
+        t = time.monotonic()
+        set_simulator(node, procs, {"excitation": "rms_sweep"})
         after = measure(
             node,
             procs,
@@ -542,8 +630,7 @@ def run(args, out: Path) -> int:
         timing["sweep_after"] = time.monotonic() - t
         print(
             f"{PROG}: optimized seat: peak TR {after.value('peak_transmissibility'):.3f} at "
-            f"{after.value('resonance_frequency_hz'):.3f} Hz, SEAT "
-            f"{after.value('seat_value'):.3f} ({_intake(after)})",
+            f"{after.value('resonance_frequency_hz'):.3f} Hz ({_intake(after)})",
             flush=True,
         )
 
@@ -552,16 +639,25 @@ def run(args, out: Path) -> int:
             raise DemoError(f"record_bag exited with {rc} (see {out / 'logs/record_bag.log'})")
         procs.stop_all()
         t = time.monotonic()
-        summary = report.write_outputs(out, before, after, optimization, timing, str(bag))
+        summary = report.write_outputs(
+            out,
+            before,
+            after,
+            optimization,
+            timing,
+            str(bag),
+            inputs=(before_input, after_input),
+            input_label=stage["label"],
+        )
         timing["report"] = time.monotonic() - t
         timing["total"] = time.monotonic() - t_begin
-        c = summary["change_pct"]
+        c = summary["input_change_pct"]
         print(
-            f"{PROG}: done in {timing['total']:.0f} s: peak TR "
+            f"{PROG}: done in {timing['total']:.0f} s: under {stage['label']} SEAT "
+            f"{before_input.value('seat_value'):.3f} -> {after_input.value('seat_value'):.3f} "
+            f"({c['seat_value']:+.1f} %), seat a_w {c['seat_aw']:+.1f} %, peak TR "
             f"{before.value('peak_transmissibility'):.3f} -> "
-            f"{after.value('peak_transmissibility'):.3f} ({c['peak_transmissibility']:+.1f} %),"
-            f" resonance {before.value('resonance_frequency_hz'):.2f} -> "
-            f"{after.value('resonance_frequency_hz'):.2f} Hz; report {out / 'report.md'}"
+            f"{after.value('peak_transmissibility'):.3f}; report {out / 'report.md'}"
         )
         return 0
     finally:

@@ -68,15 +68,44 @@ def table1_points():
     return t.frequency_hz, t.transmissibility
 
 
+def _change(b: dict, a: dict, key: str):
+    if b.get(key) and a.get(key) is not None:
+        return 100.0 * (a[key] / b[key] - 1.0)
+    return None
+
+
+def constraint_rows(optimization: dict) -> list[dict]:
+    """Each limit of the optimization with the default seat's and the selected design's
+    values and margins (positive: met with room; the sign follows the limit's sense)."""
+    rows = []
+    base = optimization.get("baseline") or {}
+    for c in optimization.get("constraints") or []:
+        sign = 1.0 if c.get("sense", "<=") == "<=" else -1.0
+        b = base.get(c["name"])
+        rows.append(
+            {
+                **c,
+                "baseline_value": b,
+                "baseline_margin": None if b is None else sign * (c["limit"] - b),
+                "margin": sign * (c["limit"] - c["value"]),
+            }
+        )
+    return rows
+
+
 def summary_json(
-    before: StageMeasurement, after: StageMeasurement, optimization: dict, timing: dict, bag: str
+    before: StageMeasurement,
+    after: StageMeasurement,
+    optimization: dict,
+    timing: dict,
+    bag: str,
+    inputs: tuple[StageMeasurement, StageMeasurement] | None = None,
+    input_label: str = "",
 ) -> dict:
     b, a = before.summary(), after.summary()
 
     def change(key):
-        if b.get(key) and a.get(key) is not None:
-            return 100.0 * (a[key] / b[key] - 1.0)
-        return None
+        return _change(b, a, key)
 
     selected = optimization.get("selected", {})
     return {
@@ -89,10 +118,32 @@ def summary_json(
         "selected": selected,
         "optimizer": {
             k: optimization.get(k)
-            for k in ("samples", "surrogate", "baseline", "hypervolume", "timing_s")
+            for k in (
+                "samples",
+                "surrogate",
+                "baseline",
+                "hypervolume",
+                "constraints",
+                "timing_s",
+            )
         },
         "bag": bag,
         "timing_s": timing,
+        **_input_summary(inputs, input_label),
+        "constraints": constraint_rows(optimization),
+    }
+
+
+def _input_summary(inputs, label: str) -> dict:
+    if not inputs:
+        return {}
+    bi, ai = (st.summary() for st in inputs)
+    keys = ("seat_value", "seat_aw", "seat_vdv", "floor_aw")
+    return {
+        "input": label,
+        "before_input": bi,
+        "after_input": ai,
+        "input_change_pct": {k: _change(bi, ai, k) for k in keys},
     }
 
 
@@ -140,53 +191,62 @@ def plot_transmissibility(path: Path, before: StageMeasurement, after: StageMeas
     fig.savefig(path, dpi=110)
 
 
+def _front_axes(optimization: dict) -> tuple[str, str, str, str]:
+    """(x key, y key, x label, y label) of the objective space: the comfort problem's
+    (travel, SEAT) or the paper's (f, TR)."""
+    if "seat" in ((optimization.get("baseline") or {}) | (optimization.get("selected") or {})):
+        return "travel_mm", "seat", "r.m.s. suspension travel [mm]", "SEAT (Wk)"
+    return "f_hz", "tr", "resonance frequency f [Hz]", "maximum transmissibility TR"
+
+
 def plot_pareto(path: Path, optimization: dict) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
 
+    xk, yk, xlabel, ylabel = _front_axes(optimization)
     fig = Figure(figsize=(7, 4.8))
     ax = fig.add_subplot()
     samples = optimization.get("sample_points") or []
     if samples:
         ax.plot(
-            [s["f_hz"] for s in samples],
-            [s["tr"] for s in samples],
+            [s[xk] for s in samples],
+            [s[yk] for s in samples],
             ".",
             color="0.6",
             label=f"sampled designs ({len(samples)}, true model)",
         )
-    front = sorted(optimization.get("pareto_front") or [], key=lambda p: p["f_hz"])
+    front = sorted(optimization.get("pareto_front") or [], key=lambda p: p[xk])
     if front:
         ax.plot(
-            [p["f_hz"] for p in front],
-            [p["tr"] for p in front],
+            [p[xk] for p in front],
+            [p[yk] for p in front],
             "o-",
             ms=4,
-            label="verified Pareto front (true model)",
+            label=f"verified Pareto front ({len(front)} designs, true model)",
         )
     base = optimization.get("baseline") or {}
-    if base.get("tr") is not None:
-        ax.plot([base["f_hz"]], [base["tr"]], "ks", label="baseline (default seat)")
+    if base.get(yk) is not None:
+        ax.plot([base[xk]], [base[yk]], "ks", label="baseline (default seat)")
     sel = optimization.get("selected") or {}
     if sel.get("simulated"):
         ax.plot(
-            [sel["simulated"]["f_hz"]],
-            [sel["simulated"]["tr"]],
+            [sel["simulated"][xk]],
+            [sel["simulated"][yk]],
             "r*",
             ms=14,
             label="selected (simulated)",
         )
         ax.plot(
-            [sel["predicted"]["f_hz"]],
-            [sel["predicted"]["tr"]],
+            [sel["predicted"][xk]],
+            [sel["predicted"][yk]],
             "rx",
             ms=9,
             label="selected (surrogate prediction)",
         )
-    ax.set_xlabel("resonance frequency f [Hz]")
-    ax.set_ylabel("maximum transmissibility TR")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     surrogate = (optimization.get("config") or {}).get("surrogate", "gabp")
@@ -196,6 +256,31 @@ def plot_pareto(path: Path, optimization: dict) -> None:
     )
     fig.tight_layout()
     fig.savefig(path, dpi=110)
+
+
+def suspension_travel(bag: str, stages: list[StageMeasurement]) -> dict:
+    """r.m.s. and largest suspension deflection [mm] of each stage, from the recorded
+    /seat/joint_states (joint `suspension`)."""
+    from seat_common import bag as bag_io
+
+    t, x = [], []
+    with bag_io.open_bag(bag) as reader:
+        for _, msgtype, _, raw in reader.messages(["/seat/joint_states"]):
+            msg = reader.deserialize(raw, msgtype)
+            if "suspension" in msg.name:
+                t.append(msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
+                x.append(msg.position[list(msg.name).index("suspension")])
+    t, x = np.asarray(t), np.asarray(x)
+    out = {}
+    for st in stages:
+        sel = x[(t >= st.t_start_s) & (t <= st.t_end_s)]
+        if len(sel) < 100:
+            continue
+        out[st.name] = {
+            "travel_rms_mm": 1e3 * float(np.std(sel)),
+            "travel_peak_mm": 1e3 * float(np.max(np.abs(sel))),
+        }
+    return out
 
 
 def plot_weighted(path: Path, bag: str, stages: list[StageMeasurement]) -> dict:
@@ -234,21 +319,97 @@ def plot_weighted(path: Path, bag: str, stages: list[StageMeasurement]) -> dict:
     return out
 
 
+def _fmt(v, spec=".3f"):
+    return "n/a" if v is None else format(v, spec)
+
+
+def _input_lines(summary: dict) -> list[str]:
+    if "before_input" not in summary:
+        return []
+    bi, ai, c = summary["before_input"], summary["after_input"], summary["input_change_pct"]
+    tb, ta = summary.get("before_input_travel") or {}, summary.get("after_input_travel") or {}
+    rows = [
+        ("SEAT (Wk)", "seat_value", bi, ai, c.get("seat_value")),
+        ("seat a_w [m/s^2]", "seat_aw", bi, ai, c.get("seat_aw")),
+        ("seat VDV [m/s^1.75]", "seat_vdv", bi, ai, c.get("seat_vdv")),
+        ("floor a_w [m/s^2]", "floor_aw", bi, ai, c.get("floor_aw")),
+        ("suspension travel r.m.s. [mm]", "travel_rms_mm", tb, ta, None),
+        ("suspension travel, largest [mm]", "travel_peak_mm", tb, ta, None),
+    ]
+    lines = [
+        f"## Under the floor input {summary['input']}",
+        "",
+        "Measured live by the analyzer (SEAT, a_w, VDV) and from the recorded joint states "
+        "(travel), the default seat and the optimized seat under the same input.",
+        "",
+        "| | before (default seat) | after (optimized) | change |",
+        "|---|---|---|---|",
+    ]
+    for label, key, b, a, ch in rows:
+        if ch is None and b.get(key) and a.get(key) is not None:
+            ch = 100.0 * (a[key] / b[key] - 1.0)
+        lines.append(
+            f"| {label} | {_fmt(b.get(key))} | {_fmt(a.get(key))} | {_fmt(ch, '+.1f')} % |"
+        )
+    return [*lines, ""]
+
+
+def _constraint_lines(summary: dict) -> list[str]:
+    rows = summary.get("constraints") or []
+    if not rows:
+        return []
+    lines = [
+        "## Constraints (true model: the friction model simulated)",
+        "",
+        "| limit | default seat | optimized | margin | met | active | source |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['name']} {r['sense']} {r['limit']:g} {r.get('unit', '')} | "
+            f"{_fmt(r['baseline_value'])} | {_fmt(r['value'])} | {_fmt(r['margin'], '+.3f')} "
+            f"| {'yes' if r['met'] else 'NO'} | {'**active**' if r['active'] else '-'} | "
+            f"{r.get('source', '')} |"
+        )
+    active = [r["name"] for r in rows if r["active"]]
+    unmet = [r["name"] for r in rows if not r["met"]]
+    lines += [
+        "",
+        f"Active constraints: {', '.join(active) if active else 'none'}. "
+        + (f"NOT met: {', '.join(unmet)}." if unmet else "Every constraint is met."),
+        "",
+    ]
+    return lines
+
+
+def _prediction_lines(sel: dict) -> list[str]:
+    p, s = sel.get("predicted") or {}, sel.get("simulated") or {}
+    keys = [k for k in ("seat", "travel_mm", "tr", "f_hz") if k in p and k in s]
+    if not keys:
+        return []
+    lines = ["| | surrogate prediction | true model | error |", "|---|---|---|---|"]
+    for k in keys:
+        err = 100 * (p[k] / s[k] - 1) if s[k] else None
+        lines.append(f"| {k} | {_fmt(p[k])} | {_fmt(s[k])} | {_fmt(err, '+.2f')} % |")
+    return [*lines, ""]
+
+
 def markdown(summary: dict, images: dict[str, str]) -> str:
     b, a, c = summary["before"], summary["after"], summary["change_pct"]
     sel = summary.get("selected") or {}
     params = sel.get("params") or {}
-
-    def fmt(v, spec=".3f"):
-        return "n/a" if v is None else format(v, spec)
-
+    fmt = _fmt
+    under = f" and under the floor input {summary['input']}" if "input" in summary else ""
     lines = [
         "# seatvib demo report",
         "",
-        "The simulator ran the rig protocol (0.5-20 Hz sine sweep, 2 m/s^2 r.m.s.) on the "
-        "default seat while the analyzer measured it live and record_bag recorded it; the "
-        "optimizer's `optimize` service returned a design, `apply` pushed it to the "
-        "simulator, and the same sweep was measured again.",
+        "The simulator ran the rig protocol (0.5-20 Hz sine sweep, 2 m/s^2 r.m.s.)"
+        f"{under} on the default seat while the analyzer measured it live and record_bag "
+        "recorded it; the optimizer's `optimize` service returned a design, `apply` pushed "
+        "it to the simulator, and the same stages were measured again.",
+        "",
+        *_input_lines(summary),
+        "## Rig sweep",
         "",
         "| | before (default seat) | after (optimized) | change |",
         "|---|---|---|---|",
@@ -261,6 +422,7 @@ def markdown(summary: dict, images: dict[str, str]) -> str:
         f"| seat a_w [m/s^2] | {fmt(b['seat_aw'])} | {fmt(a['seat_aw'])} | "
         f"{fmt(c['seat_aw'], '+.1f')} % |",
         "",
+        *_constraint_lines(summary),
         "## Selected design",
         "",
         "| K1 [N/mm] | C1 [N s/mm] | K2 [N/mm] | C2 [N s/mm] |",
@@ -272,18 +434,8 @@ def markdown(summary: dict, images: dict[str, str]) -> str:
         )
         + " |",
         "",
+        *_prediction_lines(sel),
     ]
-    if sel.get("predicted") and sel.get("simulated"):
-        p, s = sel["predicted"], sel["simulated"]
-        lines += [
-            "| | surrogate prediction | true model | error |",
-            "|---|---|---|---|",
-            f"| TR | {fmt(p['tr'])} | {fmt(s['tr'])} | "
-            f"{fmt(100 * (p['tr'] / s['tr'] - 1), '+.2f')} % |",
-            f"| f [Hz] | {fmt(p['f_hz'])} | {fmt(s['f_hz'])} | "
-            f"{fmt(100 * (p['f_hz'] / s['f_hz'] - 1), '+.2f')} % |",
-            "",
-        ]
     for title, name in images.items():
         lines += [f"## {title}", "", f"![{title}]({name})", ""]
     lines += [
@@ -301,6 +453,8 @@ def write_outputs(
     optimization: dict,
     timing: dict,
     bag: str,
+    inputs: tuple[StageMeasurement, StageMeasurement] | None = None,
+    input_label: str = "",
 ) -> dict:
     images = {
         "Transmissibility before and after": "transmissibility.png",
@@ -309,11 +463,14 @@ def write_outputs(
     }
     plot_transmissibility(out / images["Transmissibility before and after"], before, after)
     plot_pareto(out / images["Pareto front"], optimization)
-    weighted = plot_weighted(
-        out / images["ISO 2631-1 weighted time histories"], bag, [before, after]
-    )
-    summary = summary_json(before, after, optimization, timing, bag)
+    stages = list(inputs) if inputs else [before, after]
+    weighted = plot_weighted(out / images["ISO 2631-1 weighted time histories"], bag, stages)
+    summary = summary_json(before, after, optimization, timing, bag, inputs, input_label)
     summary["recorded_weighted"] = weighted
+    if inputs:
+        travel = suspension_travel(bag, list(inputs))
+        for st in inputs:
+            summary[f"{st.name}_travel"] = travel.get(st.name)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_json_default))
     (out / "optimization.json").write_text(
         json.dumps(optimization, indent=2, default=_json_default)

@@ -9,7 +9,7 @@ import numpy as np
 from pymoo.decomposition.asf import ASF
 from pymoo.indicators.hv import Hypervolume
 
-DECISION_RULES = ("knee", "asf")
+DECISION_RULES = ("auto", "knee", "asf", "improve")  # auto: the problem's own rule
 
 
 def non_dominated(F, mask=None) -> np.ndarray:
@@ -85,9 +85,22 @@ def asf_point(F, weights) -> int:
     return int(np.argmin(vals))
 
 
-def select(F, rule: str, weights=(0.5, 0.5)) -> int:
-    """Index of the design `rule` (knee or asf) picks from front F (with one objective: its
-    minimum)."""
+def improve_point(F, baseline) -> int:
+    """Index of the lowest first objective among the designs no worse than `baseline` in
+    every other objective (better on what is optimised, giving up nothing else); the knee
+    when none is."""
+    F = np.asarray(F, float)
+    if len(F) == 0:
+        return -1
+    ok = np.flatnonzero(np.all(F[:, 1:] <= np.asarray(baseline, float)[1:], axis=1))
+    if len(ok) == 0:
+        return knee_point(F)
+    return int(ok[np.argmin(F[ok, 0])])
+
+
+def select(F, rule: str, weights=(0.5, 0.5), baseline=None) -> int:
+    """Index of the design `rule` (knee, asf or improve: needs the baseline's objectives)
+    picks from front F (with one objective: its minimum)."""
     F = np.asarray(F, float)
     if F.ndim == 2 and F.shape[1] == 1 and len(F):
         return int(np.argmin(F[:, 0]))
@@ -95,6 +108,10 @@ def select(F, rule: str, weights=(0.5, 0.5)) -> int:
         return knee_point(F)
     if rule == "asf":
         return asf_point(F, weights)
+    if rule == "improve":
+        if baseline is None:
+            raise ValueError("decision rule 'improve' needs the baseline's objectives")
+        return improve_point(F, baseline)
     raise ValueError(f"unknown decision rule {rule!r}")
 
 

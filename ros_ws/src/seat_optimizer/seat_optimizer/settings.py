@@ -175,9 +175,11 @@ _PIPELINE = (
     # ---- decision
     SettingSpec(
         "decision",
-        "knee",
+        "auto",
         "-",
-        "rule picking one design from the front",
+        "rule picking one design from the front: knee, asf, improve (the lowest first "
+        "objective among the designs no worse than the base seat in the other), auto (the "
+        "problem's own: knee for paper, improve for comfort)",
         choices=DECISION_RULES,
     ),
     SettingSpec(

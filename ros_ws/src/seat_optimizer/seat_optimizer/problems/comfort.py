@@ -133,6 +133,8 @@ class ComfortProblem(Problem):
     settings: ClassVar[tuple[SettingSpec, ...]] = SETTINGS
     objectives: ClassVar[tuple[Quantity, ...]] = (SEAT, TRAVEL)
     invalid_hint: ClassVar[str] = "have finite outputs under the input; check the input"
+    # the best comfort that gives up no travel against the base seat
+    decision: ClassVar[str] = "improve"
 
     model: ComfortModel
     space: DesignSpace

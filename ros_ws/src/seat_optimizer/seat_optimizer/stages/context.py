@@ -13,6 +13,7 @@ import numpy as np
 from ..cancel import Cancel, Progress
 from ..config import OptimizerConfig
 from ..executors import TrueModelEvaluator
+from ..fronts import select
 from ..parsing import parse_list
 from ..problems import Problem
 from ..surrogates import SURROGATES, Surrogate
@@ -92,6 +93,7 @@ class RunContext:
     tracker: Tracker
     seeds: RunSeeds
     cancel: Cancel | None = None
+    baseline_objectives: np.ndarray | None = None  # set by the sample stage
     timing: dict[str, float] = field(default_factory=dict)
     counts: dict = field(
         default_factory=lambda: dict.fromkeys(
@@ -124,6 +126,16 @@ class RunContext:
     @property
     def asf_weights(self) -> list[float]:
         return parse_list("asf_weights", self.config.asf_weights, "1")
+
+    @property
+    def decision_rule(self) -> str:
+        """The `decision` setting, `auto` resolved to the problem's own rule."""
+        rule = self.config.decision
+        return self.problem.decision if rule == "auto" else rule
+
+    def select(self, F) -> int:
+        """The decision rule's pick from objectives F."""
+        return select(F, self.decision_rule, self.asf_weights, self.baseline_objectives)
 
     @property
     def n_runs(self) -> int:

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..fronts import relative_error_pct, select
+from ..fronts import relative_error_pct
 from ..space import design_dict, design_si
 from .context import RunContext
 from .sample import Samples
@@ -43,7 +43,7 @@ def choose(ctx: RunContext, verified: Verified, front: np.ndarray) -> int:
     if len(cand) == 0:
         cand = front
     F = verified.F[:, : ctx.problem.n_obj]
-    return int(cand[select(F[cand], ctx.config.decision, ctx.asf_weights)])
+    return int(cand[ctx.select(F[cand])])
 
 
 def decide(ctx: RunContext, samples: Samples, verified: Verified) -> Decision:
@@ -64,7 +64,7 @@ def decide(ctx: RunContext, samples: Samples, verified: Verified) -> Decision:
                 "relative_error_pct": {
                     n: relative_error_pct(p, s) for n, p, s in zip(names, pred, sim)
                 },
-                "rule": cfg.decision,
+                "rule": ctx.decision_rule,
                 "decided_on": cfg.decide_on,
                 "on_verified_front": bool(iv in front),
                 "source": verified.source[iv],
@@ -73,7 +73,7 @@ def decide(ctx: RunContext, samples: Samples, verified: Verified) -> Decision:
         best = None
         if len(samp_front):
             Fs = samples.Y[samp_front, : problem.n_obj]
-            best = int(samp_front[select(Fs, cfg.decision, ctx.asf_weights)])
+            best = int(samp_front[ctx.select(Fs)])
         baseline = {
             "params": design_dict(samples.x_base),
             **dict(zip(names, samples.F_base)),

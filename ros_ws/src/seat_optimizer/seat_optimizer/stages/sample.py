@@ -32,6 +32,7 @@ def sample(ctx: RunContext) -> Samples:
     with ctx.timed("baseline"):
         x_base = ctx.problem.baseline_design()
         F_base = ctx.evaluate(x_base[None], ctx.cancel, "baseline")[0]
+        ctx.baseline_objectives = F_base[: ctx.problem.n_obj]
         ctx.counts["baseline"] = 1
     tr.finish("baseline")
 

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..fronts import select, spread_subset
+from ..fronts import spread_subset
 from .context import RunContext
 from .infill import Pool
 from .search import Proposals
@@ -35,7 +35,7 @@ def verify(ctx: RunContext, proposals: Proposals, pool: Pool) -> Verified:
         pick = spread_subset(proposals.F, cfg.verify_points)
         chosen = None
         if cfg.decide_on == "predicted" and len(proposals.F):
-            choice = select(proposals.F, cfg.decision, ctx.asf_weights)
+            choice = ctx.select(proposals.F)
             if choice not in pick:
                 pick = np.append(pick, choice)
             chosen = len(pool) + int(np.flatnonzero(pick == choice)[0])
