@@ -13,8 +13,12 @@
    simulations (80 each), over --seeds seeds; selected-design prediction errors; infill log.
 4. Process pool: linear (does not pay) and coulomb (2 workers) sampling of 30 designs; one
    paper-configuration run on the coulomb model (skip with --skip-coulomb).
+5. The comfort problem (the default) under EM3 at its default budget, end to end through
+   the `optimize` executable: the improved pipeline (GP + infill, 80 true evaluations plus
+   the hold-out) and the defaults (GA-BP); wall and CPU time, stage shares (target <= 120 s
+   on 2 cores); skip with --skip-comfort.
 
-    .venv/bin/python bench/bench_optimizer.py [--seeds 5] [--skip-coulomb]
+    .venv/bin/python bench/bench_optimizer.py [--seeds 5] [--skip-coulomb] [--skip-comfort]
 """
 
 from __future__ import annotations
@@ -75,6 +79,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--skip-coulomb", action="store_true")
+    ap.add_argument("--skip-comfort", action="store_true")
     args = ap.parse_args()
     print(
         f"cores: {os.cpu_count()}, torch {torch.__version__} (import {T_TORCH:.2f} s), "
@@ -83,10 +88,15 @@ def main() -> int:
 
     # ---- 1. paper configuration, end to end
     print("\n== 1. paper configuration end to end (linear 'equivalent' model)")
-    cfg_paper = pl.OptimizerConfig()
+    cfg_paper = pl.OptimizerConfig.preset("paper")
     t0 = time.perf_counter()
     subprocess.run(
-        [sys.executable, "-c", "from seat_optimizer import pipeline; pipeline.run_optimization()"],
+        [
+            sys.executable,
+            "-c",
+            "from seat_optimizer import pipeline as p; "
+            "p.run_optimization(p.OptimizerConfig.preset('paper'))",
+        ],
         check=True,
     )
     print(
@@ -126,7 +136,7 @@ def main() -> int:
         ("GP Matern-3/2, 20 samples", {"surrogate": "gp", "samples": 20}),
         ("GA-BP, 20 samples", {"samples": 20}),
     ):
-        c = pl.OptimizerConfig.from_mapping({**over, "nsga_generations": 1, "verify_points": 1})
+        c = cfg_paper.replace(**over, nsga_generations=1, verify_points=1)
         acc_rows.append((label, pl.run_optimization(c)["surrogate"]))
     for label, s in acc_rows:
         print(f"  {label}")
@@ -153,7 +163,10 @@ def main() -> int:
     table = {}
     for name, make in (
         ("paper", lambda s: cfg_paper.replace(seed=s, reference_front=True)),
-        ("improved", lambda s: pl.OptimizerConfig.improved(seed=s, reference_front=True)),
+        (
+            "improved",
+            lambda s: pl.OptimizerConfig.improved(problem="paper", seed=s, reference_front=True),
+        ),
     ):
         rows = []
         for s in range(args.seeds):
@@ -261,7 +274,49 @@ def main() -> int:
             f", f pred {sel['predicted']['f_hz']:.4f} sim {sel['simulated']['f_hz']:.4f}; "
             f"hold-out {fmt_metrics(rc['surrogate']['holdout'])}"
         )
+    if not args.skip_comfort:
+        comfort_wall_time()
     return 0
+
+
+def comfort_wall_time() -> None:
+    """Part 5: `optimize --problem comfort --input EM3` in a fresh process, timed."""
+    import json
+    import resource
+    import tempfile
+
+    print("\n== 5. comfort problem under EM3, default budget, `optimize` end to end")
+    exe = os.path.join(os.path.dirname(sys.executable), "optimize")
+    for label, extra in (("improved (GP + infill)", ["--improved"]), ("defaults (GA-BP)", [])):
+        with tempfile.TemporaryDirectory() as tmp:
+            out = os.path.join(tmp, "o.json")
+            cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            t0 = time.perf_counter()
+            subprocess.run(
+                [exe, "--problem", "comfort", "--input", "EM3", "--seed", "1", "--quiet"]
+                + ["--json", out, *extra],
+                check=True,
+            )
+            wall = time.perf_counter() - t0
+            cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            with open(out) as fh:
+                res = json.load(fh)
+        cpu = (cpu1.ru_utime - cpu0.ru_utime) + (cpu1.ru_stime - cpu0.ru_stime)
+        sel, base = res["selected"], res["baseline"]
+        n = res["true_simulations"]
+        print(
+            f"  {label}: {wall:.1f} s wall, {cpu:.1f} s CPU (all processes), "
+            f"{n['all']} true evaluations ({n['parallel']}), load average "
+            f"{os.getloadavg()[0]:.1f}  [{stage_shares(res['timing_s'])}]"
+        )
+        print(
+            f"    SEAT {base['seat']:.3f} -> {sel['simulated']['seat']:.3f} "
+            f"({-res['baseline']['reduction_pct']['vs_baseline']['seat']:+.1f} %), travel "
+            f"{base['travel_mm']:.2f} -> {sel['simulated']['travel_mm']:.2f} mm; predicted "
+            f"within {sel['relative_error_pct']['seat']:.3f} % (SEAT); "
+            f"{len(res['pareto_front'])} front designs; active: "
+            f"{', '.join(c['name'] for c in res['constraints'] if c['active']) or 'none'}"
+        )
 
 
 if __name__ == "__main__":
