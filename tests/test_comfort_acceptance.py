@@ -18,7 +18,7 @@ import pytest
 
 from seat_optimizer.space import DESIGN_KEYS, PAPER_BOUNDS
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(1800)]
 
 ROOT = Path(__file__).resolve().parents[1]
 BIN = ROOT / ".venv" / "bin"
@@ -52,9 +52,7 @@ def _check_done_when(res: dict) -> None:
     sel = res["selected"]
     x = np.array([sel["params"][k] for k in DESIGN_KEYS])
     span = np.array([hi - lo for lo, hi in PAPER_BOUNDS])
-    at_bound = [
-        min(v - lo, hi - v) <= 0.01 * s for v, (lo, hi), s in zip(x, PAPER_BOUNDS, span)
-    ]
+    at_bound = [min(v - lo, hi - v) <= 0.01 * s for v, (lo, hi), s in zip(x, PAPER_BOUNDS, span)]
     assert sum(at_bound) <= 1, sel["params"]
     base = res["baseline"]["seat"]
     assert sel["simulated"]["seat"] <= 0.85 * base

@@ -9,12 +9,14 @@ from seat_bringup.demo import OPTIMIZER_FRICTION
 from seat_sim import model, rig
 from seat_sim.params import SeatParams
 
-pytestmark = pytest.mark.slow
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(1800)]
 
 
-def run_demo(tmp_path, *extra, timeout=300):
+def run_demo(tmp_path, *extra, timeout=1500):
     return subprocess.run(
-        ["demo", "--output", str(tmp_path), "--sweep-duration", "40", "--quiet", *extra],
+        ["demo", "--output", str(tmp_path), "--sweep-duration", "40", "--input-duration", "60"]
+        + ["--optimize-timeout", "1200"]
+        + ["--quiet", *extra],
         capture_output=True,
         text=True,
         timeout=timeout,
@@ -42,10 +44,21 @@ def test_demo_writes_the_bag_summary_figures_and_report(demo_run):
         _, f_ref, tr_ref = rig.sweep_transmissibility(seat, fs=200.0, duration_s=40.0)
     assert before["peak_transmissibility"] == pytest.approx(tr_ref, rel=0.02)
     assert abs(before["resonance_frequency_hz"] - f_ref) < 0.08
-    # and the optimized seat as the optimizer's true-model verification says
-    sim = summary["selected"]["simulated"]
-    assert after["peak_transmissibility"] == pytest.approx(sim["tr"], rel=0.03)
-    assert after["peak_transmissibility"] < before["peak_transmissibility"]
+    # under the floor input (EM3, the optimizer's realisation) the optimized seat is better
+    # on what it was optimized for, measured live, and meets every limit
+    bi, ai = summary["before_input"], summary["after_input"]
+    assert summary["input"] == "EM3"
+    assert ai["seat_value"] < 0.9 * bi["seat_value"] and ai["seat_aw"] < bi["seat_aw"]
+    rows = summary["constraints"]
+    assert rows and all(r["met"] for r in rows)
+    report_md = (out / "report.md").read_text()
+    assert "## Under the floor input EM3" in report_md and "Active constraints:" in report_md
+    for r in rows:
+        if r["active"]:
+            assert f"| {r['name']} " in report_md
+    assert summary["after_input_travel"]["travel_peak_mm"] < 50.0  # within the stroke
+    # and its rig sweep was measured too (the TR curve of the report)
+    assert after["peak_transmissibility"] is not None and after["resonance_frequency_hz"]
     for name in ("transmissibility.png", "pareto_front.png", "weighted_histories.png"):
         assert (out / name).stat().st_size > 20000
     report = (out / "report.md").read_text()
@@ -59,8 +72,9 @@ def test_demo_recorded_bag_holds_both_sweeps(demo_run):
     from seat_common import bag as bag_io
 
     counts = bag_io.bag_message_counts(out / "demo_bag")
-    # both sweeps (2 x 40 s at 200 Hz); the recorder stops between two batches of a tick
-    assert min(counts["/seat/floor/imu"], counts["/seat/cushion/imu"]) >= 2 * 40 * 200
+    # both sweeps (2 x 40 s) and both input runs (2 x 60 s) at 200 Hz; the recorder stops
+    # between two batches of a tick
+    assert min(counts["/seat/floor/imu"], counts["/seat/cushion/imu"]) >= 2 * 100 * 200
     assert abs(counts["/seat/floor/imu"] - counts["/seat/cushion/imu"]) <= 200
     assert counts.get("/seat/transmissibility", 0) > 10
 

@@ -317,6 +317,21 @@ def test_decision_rules_on_a_known_front():
     assert fronts.asf_point(F, [0.1, 0.9]) == 1
     assert fronts.select(F, "knee") == 2
     assert fronts.select(F[:, 1:], "knee") == 4  # one objective: its minimum
+    # improve: the lowest first objective among designs no worse than the baseline in the
+    # other; none is: the knee
+    assert fronts.select(F, "improve", baseline=[0.6, 0.5]) == 1
+    assert fronts.select(F, "improve", baseline=[0.6, 0.05]) == 4
+    assert fronts.select(F, "improve", baseline=[0.0, -1.0]) == 2
+    with pytest.raises(ValueError, match="needs the baseline"):
+        fronts.select(F, "improve")
+
+
+def test_auto_decision_is_the_problems_own_rule(paper_run):
+    from seat_optimizer.problems import PROBLEMS
+
+    assert pl.OptimizerConfig().decision == "auto"
+    assert paper_run["selected"]["rule"] == "knee" == PROBLEMS["paper"].decision
+    assert PROBLEMS["comfort"].decision == "improve"
 
 
 def test_hypervolume_of_a_known_front():

@@ -161,7 +161,7 @@ def test_the_pipeline_runs_a_third_surrogate(quadratic):
 
 
 def test_a_second_problem_with_a_constraint(sag_limited):
-    assert OPTIMIZER_SETTINGS["problem"].choices == ("paper", "sag_limited")
+    assert OPTIMIZER_SETTINGS["problem"].choices == ("comfort", "paper", "sag_limited")
     cfg = pl.OptimizerConfig.from_mapping(
         {**SMALL, "problem": "sag_limited", "surrogate": "gp", "gp_restarts": 0, "seed": 1}
     )
