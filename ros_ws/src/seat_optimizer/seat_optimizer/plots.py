@@ -37,23 +37,32 @@ __all__ = [
 F_MIN_HZ, F_MAX_HZ = 0.5, 20.0
 
 
-def _points(rows) -> tuple[list, list]:
-    rows = [r for r in rows or [] if r.get("tr") is not None and r.get("f_hz") is not None]
-    return [r["f_hz"] for r in rows], [r["tr"] for r in rows]
+def objective_axes(result: dict) -> tuple[str, str, str, str]:
+    """(x key, y key, x label, y label): the comfort problem's (travel, SEAT) or the
+    paper's (f, TR)."""
+    if "seat" in (result.get("baseline") or {}):
+        return "travel_mm", "seat", "r.m.s. suspension travel [mm]", "SEAT (Wk) [1]"
+    return "f_hz", "tr", "resonance frequency f [Hz]", "maximum transmissibility TR [1]"
+
+
+def _points(rows, xk: str = "f_hz", yk: str = "tr") -> tuple[list, list]:
+    rows = [r for r in rows or [] if r.get(yk) is not None and r.get(xk) is not None]
+    return [r[xk] for r in rows], [r[yk] for r in rows]
 
 
 def plot_objectives(ax, result: dict) -> None:
     """Samples, predicted and verified fronts, baseline and selected design on `ax`."""
+    xk, yk, xlabel, ylabel = objective_axes(result)
     samples = result.get("sample_points") or result.get("sample_designs") or []
-    f, tr = _points(samples)
+    f, tr = _points(samples, xk, yk)
     if f:
         ax.plot(f, tr, ".", color="0.6", label=f"LHS samples ({len(f)}, true model)")
-    pred = sorted(result.get("predicted_front") or [], key=lambda p: p["f_hz"])
-    f, tr = _points(pred)
+    pred = sorted(result.get("predicted_front") or [], key=lambda p: p[xk])
+    f, tr = _points(pred, xk, yk)
     if f:
         ax.plot(f, tr, "-", color="tab:green", lw=1, alpha=0.7, label="predicted front (surrogate)")
-    front = sorted(result.get("pareto_front") or [], key=lambda p: p["f_hz"])
-    f, tr = _points(front)
+    front = sorted(result.get("pareto_front") or [], key=lambda p: p[xk])
+    f, tr = _points(front, xk, yk)
     if f:
         ax.plot(
             f,
@@ -65,16 +74,16 @@ def plot_objectives(ax, result: dict) -> None:
             label=f"verified Pareto front ({len(f)}, true model)",
         )
     base = result.get("baseline") or {}
-    if base.get("tr") is not None and base.get("f_hz") is not None:
-        ax.plot([base["f_hz"]], [base["tr"]], "ks", ms=7, label="baseline (default seat)")
+    if base.get(yk) is not None and base.get(xk) is not None:
+        ax.plot([base[xk]], [base[yk]], "ks", ms=7, label="baseline (default seat)")
     sel = result.get("selected") or {}
     sim, prd = sel.get("simulated") or {}, sel.get("predicted") or {}
-    if sim.get("tr") is not None:
-        ax.plot([sim["f_hz"]], [sim["tr"]], "r*", ms=14, label="selected (simulated)")
-    if prd.get("tr") is not None:
-        ax.plot([prd["f_hz"]], [prd["tr"]], "rx", ms=9, label="selected (prediction)")
-    ax.set_xlabel("resonance frequency f [Hz]")
-    ax.set_ylabel("maximum transmissibility TR [1]")
+    if sim.get(yk) is not None:
+        ax.plot([sim[xk]], [sim[yk]], "r*", ms=14, label="selected (simulated)")
+    if prd.get(yk) is not None:
+        ax.plot([prd[xk]], [prd[yk]], "rx", ms=9, label="selected (prediction)")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7)
 
@@ -84,18 +93,34 @@ def transmissibility_curves(result: dict, frequency_hz=None) -> dict:
     |H| of the cushion for the base seat and for it with the selected design."""
     cfg = OptimizerConfig.from_mapping(result["config"])
     base = base_seat_from_settings(cfg)
-    friction = cfg.friction if cfg.friction in model.LINEAR_MODES else "equivalent"
     f = (
         np.geomspace(F_MIN_HZ, F_MAX_HZ, 600)
         if frequency_hz is None
         else np.asarray(frequency_hz, float)
     )
-    before = np.abs(model.frequency_response(base, f, friction))
+    if cfg.problem == "comfort":  # the friction model under the damping test's sine
+        from seat_sim.linearisation import sine_response
+
+        base = base.replace(friction="coulomb", load_mass=cfg.damping_test_mass_kg)
+        amp = 1e-3 * cfg.damping_test_amplitude_mm
+        friction = (
+            f"coulomb, harmonic balance: {cfg.damping_test_mass_kg:g} kg, "
+            f"{cfg.damping_test_amplitude_mm:g} mm sine"
+        )
+
+        def magnitude(p):
+            return sine_response(p, f, amp).transmissibility
+    else:
+        friction = cfg.friction if cfg.friction in model.LINEAR_MODES else "equivalent"
+
+        def magnitude(p):
+            return np.abs(model.frequency_response(p, f, friction))
+
+    before = magnitude(base)
     after = None
     sel = result.get("selected") or {}
     if sel.get("params"):
-        seat = seat_with(base, design_from_dict(sel["params"]))
-        after = np.abs(model.frequency_response(seat, f, friction))
+        after = magnitude(seat_with(base, design_from_dict(sel["params"])))
     return {"frequency_hz": f, "before": before, "after": after, "friction": friction}
 
 
@@ -120,7 +145,7 @@ def plot_transmissibility(ax, result: dict) -> None:
     ax.set_ylabel("transmissibility |H| (cushion / floor)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7)
-    ax.set_title(f"exact frequency response ({c['friction']} friction)", fontsize=9)
+    ax.set_title(f"frequency response ({c['friction']})", fontsize=9)
 
 
 def optimization_figure(result: dict, title: str | None = None):
