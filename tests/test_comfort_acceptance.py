@@ -113,3 +113,19 @@ def test_the_em3_design_verified_by_simulate_and_analyze_bag(em3, tmp_path):
     assert after <= 0.85 * before
     assert before == pytest.approx(per[worst], rel=0.03)
     assert after <= em3["selected"]["simulated"]["seat"] * 1.03
+
+
+def test_designs_run_in_a_process_pool_with_the_same_numbers():
+    """The comfort problem's true model goes through the executor interface: a pool of
+    2 spawned workers rebuilds the problem from its settings and gives identical outputs."""
+    from seat_optimizer.executors import TrueModelEvaluator
+    from seat_optimizer.problems import build_problem
+    from seat_optimizer.settings import check_settings
+
+    problem = build_problem(check_settings({"input": "EM3", "input_duration_s": 60.0}))
+    X = np.array([[21.66, 3.598, 56.47, 0.3361], [30.0, 2.0, 40.0, 0.5], [20.0, 2.7, 25.3, 2.3]])
+    with TrueModelEvaluator(problem, workers=2) as ev:
+        pooled = ev(X)
+        assert ev.describe() == "process pool of 2" and ev.count == 3
+    serial = np.array([problem.evaluate(x) for x in X])
+    np.testing.assert_array_equal(pooled, serial)

@@ -54,6 +54,7 @@ NS = "/seat"
 DRAIN_S = 1.0  # wall time the analyzer gets to take samples in flight before its reset
 RECORD_SLACK_S = 0.05  # analyzer record longer than the stage by more: it held older samples
 ANALYZER_STATUS = "seat_analysis: analyzer"
+SEAT_VALUE = ("seat_value", "SEAT")  # what a floor-input stage must report
 
 
 class DemoError(Exception):
@@ -304,6 +305,7 @@ def measure(
     seat: dict,
     timeout_s: float,
     quiet: bool,
+    needs: tuple[str, str] = ("peak_transmissibility", "peak transmissibility"),
 ) -> report.StageMeasurement:
     """Run one sweep from rest and return the analyzer's final numbers.
 
@@ -315,7 +317,7 @@ def measure(
     more than the run, and run the stage once more if it does.
     """
     for attempt in (1, 2):
-        st = _one_sweep(node, procs, name, sweep_s, seat, timeout_s, quiet)
+        st = _one_sweep(node, procs, name, sweep_s, seat, timeout_s, quiet, needs)
         extra_s = st.value("duration_s") - (st.t_end_s - st.t_start_s)
         if not extra_s > RECORD_SLACK_S:
             return st
@@ -332,7 +334,9 @@ def measure(
     )
 
 
-def _one_sweep(node, procs, name, sweep_s, seat, timeout_s, quiet) -> report.StageMeasurement:
+def _one_sweep(
+    node, procs, name, sweep_s, seat, timeout_s, quiet, needs
+) -> report.StageMeasurement:
     if not node.sim_time() > 0:
         raise DemoError("no /clock from the simulator")
     for service in ("sim_stop", "sim_reset"):
@@ -380,8 +384,9 @@ def _one_sweep(node, procs, name, sweep_s, seat, timeout_s, quiet) -> report.Sta
     )
     if len(node.spectrum) == 4:
         st.frequency_hz, st.magnitude, _, st.coherence = node.spectrum
-    if not math.isfinite(st.value("peak_transmissibility")):
-        raise DemoError(f"the analyzer reported no peak transmissibility for the {name} sweep")
+    key, what = needs  # the number the stage is for
+    if not math.isfinite(st.value(key)):
+        raise DemoError(f"the analyzer reported no {what} for the {name} stage")
     return st
 
 
@@ -575,6 +580,7 @@ def run(args, out: Path) -> int:
             default_seat,
             input_timeout,
             args.quiet,
+            SEAT_VALUE,
         )
         timing["input_before"] = time.monotonic() - t
         print(f"{PROG}: default seat under {stage['label']}: {_comfort(before_input)}", flush=True)
@@ -611,7 +617,14 @@ def run(args, out: Path) -> int:
         print(f"{PROG}: stage 3: floor input {stage['label']} on the optimized seat", flush=True)
         t = time.monotonic()
         after_input = measure(
-            node, procs, "after_input", stage["duration_s"], applied, input_timeout, args.quiet
+            node,
+            procs,
+            "after_input",
+            stage["duration_s"],
+            applied,
+            input_timeout,
+            args.quiet,
+            SEAT_VALUE,
         )
         timing["input_after"] = time.monotonic() - t
         print(f"{PROG}: optimized seat under {stage['label']}: {_comfort(after_input)}", flush=True)
