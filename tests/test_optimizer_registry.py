@@ -80,7 +80,7 @@ class SagLimitedProblem(PaperProblem):
     name: ClassVar[str] = "sag_limited"
     summary: ClassVar[str] = "the paper's objectives with a cushion sag limit"
     settings: ClassVar[tuple[SettingSpec, ...]] = (
-        SettingSpec("sag_limit_mm", 25.0, "mm", "largest static cushion sag", 1.0, 200.0),
+        SettingSpec("sag_cap_mm", 25.0, "mm", "largest static cushion sag", 1.0, 200.0),
     )
     limit_mm: float = 25.0
 
@@ -91,7 +91,7 @@ class SagLimitedProblem(PaperProblem):
     @classmethod
     def from_settings(cls, s):
         paper = PaperProblem.from_settings(s)
-        return cls(paper.model, paper.space, s["sag_limit_mm"])
+        return cls(paper.model, paper.space, s["sag_cap_mm"])
 
     def sag_mm(self, X) -> np.ndarray:
         return self.model.base.load_mass * STANDARD_GRAVITY / np.atleast_2d(X)[:, 2]
