@@ -390,6 +390,17 @@ def _one_sweep(
     return st
 
 
+def _selection(sel: dict) -> str:
+    """The selected design and its objectives, predicted and simulated."""
+    design = ", ".join(f"{k.split('_')[0]} {v:.3g}" for k, v in (sel.get("params") or {}).items())
+    pred, sim = sel.get("predicted") or {}, sel.get("simulated") or {}
+    keys = [k for k in ("seat", "travel_mm") if k in sim] or [k for k in ("tr", "f_hz") if k in sim]
+    values = "; ".join(
+        f"{k} {pred.get(k, math.nan):.4g} predicted, {sim[k]:.4g} simulated" for k in keys
+    )
+    return f"selected {design} (N/mm, N s/mm): {values}"
+
+
 def _comfort(st: report.StageMeasurement) -> str:
     return (
         f"SEAT {st.value('seat_value'):.3f}, seat a_w {st.value('seat_aw'):.3f} m/s^2, VDV "
@@ -600,11 +611,7 @@ def run(args, out: Path) -> int:
             ) from None
         timing["optimize"] = time.monotonic() - t
         sel = optimization.get("selected", {})
-        print(
-            f"{PROG}: selected {sel.get('params')}, predicted {sel.get('predicted')}, "
-            f"simulated {sel.get('simulated')}",
-            flush=True,
-        )
+        print(f"{PROG}: {_selection(sel)}", flush=True)
         call(node, procs, "apply", 60.0)
         params = sel.get("params", {})
         applied = {
