@@ -186,3 +186,24 @@ def test_the_problem_pickles_without_its_record(problem):
     again = pickle.loads(blob)
     assert np.array_equal(again.model.floor.record, problem.model.floor.record)
     assert again.evaluate(DEFAULT_X) == pytest.approx(problem.evaluate(DEFAULT_X))
+
+
+@pytest.mark.parametrize(
+    "argv, reason",
+    [
+        (["--input", "EM0"], "neither an ISO 7096 class"),
+        (["--input", "EM3", "-p", "input=EM4"], "input is given both as --input and as -p"),
+        (["--problem", "nope"], "invalid choice"),
+    ],
+)
+def test_optimize_refuses_a_bad_input_in_one_line(argv, reason, tmp_path, capsys):
+    from seat_optimizer import cli_optimize
+
+    out = tmp_path / "o.json"
+    try:
+        rc = cli_optimize.main([*argv, "--json", str(out)])
+    except SystemExit as exc:  # argparse's usage errors
+        rc = exc.code
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc in (1, 2) and reason in err[-1] and err[-1].startswith("optimize: error:")
+    assert not out.exists()

@@ -7,6 +7,7 @@ the friction model in the time domain (`comfort_model`)."""
 from __future__ import annotations
 
 import functools
+import os
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import ClassVar
@@ -21,7 +22,7 @@ from ..space import DesignSpace, design_of, space_from_settings
 from . import register_problem
 from .base import Constraint, Problem, Quantity
 from .comfort_model import OUTPUT_KEYS, ComfortModel, DampingTest
-from .floor_input import FloorInput, floor_input
+from .floor_input import FloorInput, floor_input, is_em_class
 from .seat_model import base_seat_from_settings
 
 ISO7096_OCCUPANTS = "52,103"  # kg: light 52-55 kg, heavy 98-103 kg test persons (ISO 7096 8.3)
@@ -108,8 +109,17 @@ SETTINGS = (
 )
 
 
-@functools.lru_cache(maxsize=8)
 def _cached_input(spec, topic, fs, duration_s, seed) -> FloorInput:
+    """The input, read or realised once per process (a bag again when it has changed)."""
+    try:
+        stamp = None if is_em_class(spec) else os.stat(spec).st_mtime_ns
+    except OSError:
+        stamp = None  # floor_input says what is wrong with it
+    return _input_once(spec, topic, fs, duration_s, seed, stamp)
+
+
+@functools.lru_cache(maxsize=8)
+def _input_once(spec, topic, fs, duration_s, seed, stamp) -> FloorInput:
     return floor_input(spec, topic, fs, duration_s, seed)
 
 
