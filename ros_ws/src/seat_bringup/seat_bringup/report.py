@@ -354,6 +354,10 @@ def _input_lines(summary: dict) -> list[str]:
     return [*lines, ""]
 
 
+def _unit(unit: str) -> str:
+    return "" if unit in ("", "1", "-") else f" {unit}"
+
+
 def _constraint_lines(summary: dict) -> list[str]:
     rows = summary.get("constraints") or []
     if not rows:
@@ -366,7 +370,7 @@ def _constraint_lines(summary: dict) -> list[str]:
     ]
     for r in rows:
         lines.append(
-            f"| {r['name']} {r['sense']} {r['limit']:g} {r.get('unit', '')} | "
+            f"| {r['name']} {r['sense']} {r['limit']:g}{_unit(r.get('unit', ''))} | "
             f"{_fmt(r['baseline_value'])} | {_fmt(r['value'])} | {_fmt(r['margin'], '+.3f')} "
             f"| {'yes' if r['met'] else 'NO'} | {'**active**' if r['active'] else '-'} | "
             f"{r.get('source', '')} |"
