@@ -221,7 +221,7 @@ def test_bp_gradient_adam_and_loss_reduction():
     torch.testing.assert_close(grad, wa.grad)
     # the written-out Adam is torch.optim.Adam
     st = gabp.GABPSettings(bp_epochs=30)
-    w_ours, hist = gabp.backpropagate(w, X, Yb, mask, st)
+    w_ours, hist, _ = gabp.backpropagate(w, X, Yb, mask, st)
     wt = w.clone().requires_grad_(True)
     opt = torch.optim.Adam([wt], lr=0.01)
     for _ in range(30):
@@ -230,7 +230,7 @@ def test_bp_gradient_adam_and_loss_reduction():
         opt.step()
     torch.testing.assert_close(w_ours, wt.detach())
     # and BP reduces the loss
-    _, hist = gabp.backpropagate(w, X, Yb, mask, gabp.GABPSettings(bp_epochs=300))
+    _, hist, _ = gabp.backpropagate(w, X, Yb, mask, gabp.GABPSettings(bp_epochs=300))
     assert hist.shape == (3, 301)
     assert np.all(hist[:, -1].numpy() < 0.3 * hist[:, 0].numpy())
 

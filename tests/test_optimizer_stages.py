@@ -129,9 +129,15 @@ def test_search_proposes_the_surrogates_front():
     p = st.search(ctx, model, 0)
     assert np.all(ctx.problem.space.contains(p.X))
     assert np.all(np.diff(p.F[:, 0]) >= 0)  # sorted by TR
-    np.testing.assert_allclose(p.F, model.predict(p.X), rtol=1e-9)
+    # NSGA-II ranked the pessimistic side (prediction + 1 sd); P holds the predictions
+    mu, sd = model.predict(p.X, return_std=True)
+    np.testing.assert_allclose(p.F, model.predict_shifted(p.X, 1.0), rtol=1e-9)
+    np.testing.assert_allclose(p.F, mu * np.exp(sd), rtol=1e-9)  # GP of log TR, log f
+    np.testing.assert_allclose(p.P, mu, rtol=1e-12)
+    np.testing.assert_allclose(p.SD, sd, rtol=1e-12)
     assert len(non_dominated(p.F)) == len(p.F)
-    assert p.P is p.F  # no constraints: the outputs are the objectives
+    plain = st.search(make_ctx(surrogate="gp", gp_restarts=0, surrogate_sd_penalty=0.0), model, 0)
+    np.testing.assert_allclose(plain.F, model.predict(plain.X), rtol=1e-9)
     np.testing.assert_array_equal(st.search(ctx, model, 0).X, p.X)  # the run's seed
     assert not np.array_equal(st.search(ctx, model, 1).X, p.X)
 

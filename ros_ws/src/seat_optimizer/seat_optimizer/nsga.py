@@ -44,14 +44,35 @@ class _OutputsProblem(PymooProblem):
 
 
 class SurrogateProblem(_OutputsProblem):
-    """NSGA-II on a surrogate's predictions of the problem's outputs."""
+    """NSGA-II on a surrogate's predictions of the problem's outputs. With sd_penalty k > 0
+    and a surrogate with a predictive sd, on its pessimistic side: each objective and each
+    `<=` limit at the prediction moved k sds up, each `>=` limit k sds down
+    (`Surrogate.predict_shifted`), so a design the model is unsure of does not look good."""
 
-    def __init__(self, problem: Problem, surrogate):
+    def __init__(self, problem: Problem, surrogate, sd_penalty: float = 0.0):
         super().__init__(problem)
         self.surrogate = surrogate
+        self.sd_penalty = float(sd_penalty) if getattr(surrogate, "has_std", False) else 0.0
 
     def _outputs(self, X) -> np.ndarray:
+        if self.sd_penalty > 0:
+            return self.surrogate.predict_shifted(X, self.sd_penalty)
         return self.surrogate.predict(X)
+
+    def _evaluate(self, X, out, *args, **kwargs):
+        if self.sd_penalty <= 0 or not self.problem.constraints:
+            return super()._evaluate(X, out, *args, **kwargs)
+        up = np.asarray(self.surrogate.predict_shifted(X, self.sd_penalty), float)
+        down = np.asarray(self.surrogate.predict_shifted(X, -self.sd_penalty), float)
+        self.n_evaluated += len(X)
+        out["F"] = up[:, : self.problem.n_obj]
+        names = self.problem.output_names
+        out["G"] = np.column_stack(
+            [
+                c.violation((up if c.sense == "<=" else down)[:, names.index(c.quantity.name)])
+                for c in self.problem.constraints
+            ]
+        )
 
 
 class TrueModelProblem(_OutputsProblem):

@@ -171,6 +171,16 @@ _PIPELINE = (
         "(PM(prob=1, prob_var=p)) or individual (pymoo's PM(prob=p))",
         choices=("variable", "individual"),
     ),
+    SettingSpec(
+        "surrogate_sd_penalty",
+        1.0,
+        "sd",
+        "NSGA-II on a surrogate with a predictive sd (GA-BP ensemble, GP) minimises each "
+        "objective at the prediction plus this many sds, and meets each limit on that "
+        "pessimistic side (0: on the predictions)",
+        0.0,
+        10.0,
+    ),
     # ---- decision
     SettingSpec(
         "decision",

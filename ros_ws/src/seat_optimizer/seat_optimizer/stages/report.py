@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
+
 from seat_common.jsonable import jsonable
 
 from ..fronts import relative_error_pct
@@ -67,9 +71,68 @@ def surrogate_report(
         "holdout": None if acc["holdout"] is None else {**acc["holdout"], "n": len(samples.X_hold)},
         "train": acc["train"],
         "initial_model_holdout": acc["final_holdout"],
-        "final_model": {"train_samples": len(grown.X_train), "holdout": final_hold},
+        "final_model": {
+            "train_samples": len(grown.X_train),
+            "holdout": final_hold,
+            "fitted": grown.model.fitted_info(),
+        },
+        "r2": r2_table(acc, final_hold, names),
+        "fitted": assessment.model.fitted_info(),
     }
     out.update(ctx.surrogate.describe(cfg, ctx.problem.space.n_var, len(names)))
+    return out
+
+
+def r2_table(acc: dict, final_hold: dict | None, names) -> dict:
+    """R^2 per output on the training samples next to the out-of-sample figures: CV and
+    hold-out (means over the accuracy runs), the hold-out of the model optimised on, and
+    that of the final (post-infill) model."""
+
+    def r2(block, name):
+        return None if not block else block[name]["r2"]
+
+    return {
+        n: {
+            "train": r2(acc["train"], n),
+            "cv": r2(acc["cv"], n),
+            "holdout": r2(acc["holdout"], n),
+            "model_holdout": r2(acc["final_holdout"], n),
+            "final_model_holdout": r2(final_hold, n),
+        }
+        for n in names
+    }
+
+
+R2_WARN = 0.5  # out-of-sample R^2 below this: the surrogate is not trusted
+SELECTED_ERROR_WARN_PCT = 5.0  # the selected design's prediction error
+
+
+def judge(ctx: RunContext, surrogate: dict, selected: dict | None, predicted, front_size) -> list:
+    """One-line reasons why the result is doubtful (empty: none found)."""
+    names, out = ctx.problem.output_names, []
+    for n, row in surrogate["r2"].items():
+        kind = next((k for k in ("model_holdout", "holdout", "cv") if row[k] is not None), None)
+        oos = None if kind is None else row[kind]
+        if oos is not None and not oos >= R2_WARN:
+            kind = "cross-validated" if kind == "cv" else "hold-out"
+            out.append(
+                f"surrogate: {kind} R^2 of {n} is {oos:.2f} (train {row['train']:.2f}): its "
+                "predictions are not to be trusted away from the simulated designs"
+            )
+    if selected is not None:
+        for n, e in selected["relative_error_pct"].items():
+            if e is not None and math.isfinite(e) and e > SELECTED_ERROR_WARN_PCT:
+                out.append(
+                    f"selected design: predicted {n} is {e:.1f} % off its simulation "
+                    f"(more than {SELECTED_ERROR_WARN_PCT:g} %)"
+                )
+    P = np.asarray(predicted, float).reshape(-1, len(names))
+    for j, n in enumerate(names):
+        bad = int(np.count_nonzero(P[:, j] <= 0))
+        if bad:
+            out.append(f"predicted front: {bad} designs with {n} <= 0 predicted (non-physical)")
+    if ctx.problem.n_obj > 1 and front_size < 3:
+        out.append(f"front: only {front_size} verified non-dominated designs")
     return out
 
 
@@ -96,17 +159,25 @@ def report(
     names = ctx.problem.output_names
     front = decision.front
     rows = design_rows(names, verified.X[front], verified.F[front], verified.P[front])
+    sur = surrogate_report(ctx, samples, assessment, grown)
+    predicted = design_rows(names, proposals.X, proposals.P)
+    if proposals.SD is not None:
+        for row, sd in zip(predicted, proposals.SD):
+            row.update({f"{n}_sd": float(v) for n, v in zip(names, sd)})
+    warnings = judge(ctx, sur, decision.selected, proposals.P, len(front))
     result = {
+        "status": "WARN" if warnings else "OK",
+        "warnings": warnings,
         "config": ctx.config.to_dict(),
         "samples": int(len(samples.X)),
-        "surrogate": surrogate_report(ctx, samples, assessment, grown),
+        "surrogate": sur,
         "pareto_front": [{**row, "source": verified.source[i]} for i, row in zip(front, rows)],
         "selected": decision.selected,
         "baseline": decision.baseline,
         "hypervolume": hv,
         "timing_s": ctx.timing,
         "true_simulations": simulation_counts(ctx),
-        "predicted_front": design_rows(names, proposals.X, proposals.P),
+        "predicted_front": predicted,
         "sample_designs": design_rows(names, samples.X, samples.Y),
         "infill": grown.log,
         **ctx.problem.describe(),
@@ -117,4 +188,4 @@ def report(
     return jsonable(result)
 
 
-__all__ = ["design_rows", "report", "simulation_counts", "surrogate_report"]
+__all__ = ["design_rows", "judge", "r2_table", "report", "simulation_counts", "surrogate_report"]

@@ -15,13 +15,16 @@ from .context import RunContext
 
 @dataclass(frozen=True)
 class Proposals:
-    """X: the predicted front (sorted by the first objective); F: its predicted objectives;
-    P: its predicted outputs (objectives, then constrained quantities); seconds of NSGA-II."""
+    """X: the predicted front (sorted by the first objective); F: the objectives NSGA-II
+    ranked it by (the predictions, or their pessimistic side with surrogate_sd_penalty);
+    P: the predicted outputs (objectives, then constrained quantities); SD: their
+    predictive sds (None without); seconds of NSGA-II."""
 
     X: np.ndarray
     F: np.ndarray
     P: np.ndarray
     seconds: float
+    SD: np.ndarray | None = None
 
 
 def search(
@@ -33,17 +36,23 @@ def search(
     """NSGA-II run number `run` (its own seed) on `model`."""
     t0 = time.perf_counter()
     X, F = run_nsga2(
-        SurrogateProblem(ctx.problem, model),
+        SurrogateProblem(ctx.problem, model, ctx.config.surrogate_sd_penalty),
         nsga_settings(ctx.config),
         ctx.seeds.nsga[run],
         "nsga2",
         progress,
         ctx.cancel,
     )
-    P = F
-    if ctx.problem.constraints:
-        P = np.hstack([F, np.asarray(model.predict(X), float)[:, ctx.problem.n_obj :]])
-    return Proposals(X, F, P, time.perf_counter() - t0)
+    SD = None
+    if model.has_std and len(X):
+        P, SD = (np.asarray(a, float) for a in model.predict(X, return_std=True))
+    else:
+        P = (
+            np.asarray(model.predict(X), float)
+            if len(X)
+            else np.zeros((0, len(ctx.problem.outputs)))
+        )
+    return Proposals(X, F, P, time.perf_counter() - t0, SD)
 
 
 def final_search(ctx: RunContext, model: Surrogate, infill_seconds: float = 0.0) -> Proposals:

@@ -51,6 +51,8 @@ class Surrogate(ABC):
     settings: ClassVar[tuple[SettingSpec, ...]] = ()
     seed_stream: ClassVar[str] = "model"
     has_std: ClassVar[bool] = False
+    # set by fit: per output, True where the predictive sd is that of log y (a relative one)
+    log_outputs: np.ndarray | None = None
 
     @classmethod
     @abstractmethod
@@ -66,6 +68,19 @@ class Surrogate(ABC):
     @abstractmethod
     def predict(self, X, return_std: bool = False):
         """(n, n_outputs) predictions; with return_std also their standard deviations."""
+
+    def predict_shifted(self, X, z) -> np.ndarray:
+        """(n, n_outputs) predictions moved by z predictive sds (scalar or one per output) in
+        the model's own units: mean + z sd, or mean exp(z sd) where `log_outputs`."""
+        mu, sd = self.predict(X, return_std=True)
+        z = np.broadcast_to(np.asarray(z, float), mu.shape[-1:])
+        logs = self.log_outputs
+        logs = np.zeros(mu.shape[-1], bool) if logs is None else np.asarray(logs, bool)
+        return np.where(logs, mu * np.exp(z * sd), mu + z * sd)
+
+    def fitted_info(self) -> dict:
+        """What fitting chose (transforms, hyperparameters), for the result's report."""
+        return {}
 
     @classmethod
     def check_settings(cls, settings: Mapping, n_train_max: int, models: int) -> None:

@@ -1,11 +1,11 @@
-"""The paper's GA-BP surrogate (Section 5.1, Table 3): a 4-H-2 tanh network whose weights a
-genetic algorithm initialises and backpropagation refines (torch). Many networks (CV folds,
-seeds) train as one batch. The algorithm and its operators: docs/optimizer.md."""
+"""The paper's GA-BP network (Section 5.1, Table 3): a 4-H-2 tanh network whose weights a
+genetic algorithm initialises and backpropagation refines (torch), with an optional bounded
+output layer and weight decay. Many networks (CV folds, seeds, ensemble members) train as
+one batch. The surrogate built on it: gabp_surrogate.py; the algorithm: docs/optimizer.md."""
 
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import field, make_dataclass
 
 import numpy as np
@@ -14,9 +14,7 @@ import torch
 from seat_common.settings import SettingSpec, spec_table
 
 from ..cancel import Cancel, check_cancel
-from . import register_surrogate
-from .base import AssessPlan, Progress, Surrogate, initial_report
-from .metrics import kfold_masks, mean_over_repeats, output_metrics, summarize_metrics
+from .base import Progress
 
 # refusal limits of the combined sizes (each setting's own range is in the table)
 MAX_TENSOR_ELEMENTS = 5e7  # GA: networks x population x samples x hidden (float32)
@@ -71,6 +69,57 @@ GABP_SETTINGS = spec_table(
         "gradient descent) on the mean squared error",
         choices=("adam", "sgd"),
     ),
+    SettingSpec(
+        "gabp_input_scale",
+        "log",
+        "-",
+        "GA-BP inputs normalised to [-1, 1] on a log scale of the design bounds (a natural "
+        "frequency goes as sqrt(K / m), a damping ratio as C / sqrt(K m): near-linear in "
+        "log K, log C), or linearly (the paper's mapminmax)",
+        choices=("log", "linear"),
+    ),
+    SettingSpec(
+        "gabp_output_transform",
+        "log",
+        "-",
+        "GA-BP models log y of every output positive on all training samples (so a "
+        "prediction is positive), or the values as they are (none, the paper's way)",
+        choices=("log", "none"),
+    ),
+    SettingSpec(
+        "gabp_output_layer",
+        "bounded",
+        "-",
+        "GA-BP output layer: bounded (B tanh(a / B), B = 1.25: a prediction stays within the "
+        "training range widened by 12.5 % of its span each side, in the transformed units) "
+        "or linear (the paper's)",
+        choices=("bounded", "linear"),
+    ),
+    SettingSpec(
+        "gabp_weight_decays",
+        "0,1e-4,1e-3,1e-2",
+        "1",
+        "candidate L2 penalties on the network weights (times their mean square, added to "
+        "the normalised MSE); the one with the lowest k-fold validation error is used",
+    ),
+    SettingSpec(
+        "gabp_selection_folds",
+        5,
+        "-",
+        "k of the cross-validation that chooses the weight decay and the number of BP "
+        "epochs (early stopping) on the training samples (0: the first decay, all epochs)",
+        0,
+        50,
+    ),
+    SettingSpec(
+        "gabp_ensemble",
+        5,
+        "-",
+        "GA-BP networks trained on all samples with different seeds; the prediction is "
+        "their mean, their spread the predictive sd NSGA-II sees (1: one network, no sd)",
+        1,
+        50,
+    ),
 )
 
 # GABPSettings(hidden_neurons=5, ga_population=50, ...): the table's settings and defaults
@@ -85,6 +134,7 @@ GABPSettings = make_dataclass(
 )
 GABPSettings.__module__ = __name__
 
+OUTPUT_BOUND = 1.25  # bounded output layer: B tanh(a / B), the training range is [-1, 1]
 GENE_INIT = 1.0  # initial genes ~ U(-GENE_INIT, GENE_INIT)
 GENE_BOUND = 5.0  # genes clipped to [-GENE_BOUND, GENE_BOUND]
 MUTATION_SIGMA = 0.5  # initial Gaussian mutation step (normalised weight units)
@@ -110,8 +160,20 @@ def unpack(genomes: torch.Tensor, n_in: int, hidden: int, n_out: int):
     return W1, b1, W2, b2
 
 
+def output_layer(a: torch.Tensor, bounded: bool) -> torch.Tensor:
+    """The output activation: linear (the paper's) or bounded, B tanh(a / B)."""
+    return OUTPUT_BOUND * torch.tanh(a / OUTPUT_BOUND) if bounded else a
+
+
+def weight_penalty(genomes: torch.Tensor, n_in: int, hidden: int, n_out: int) -> torch.Tensor:
+    """Mean square of the weights (not the biases) of each genome, shape genomes.shape[:-1]."""
+    W1, _, W2, _ = unpack(genomes, n_in, hidden, n_out)
+    sq = (W1**2).sum((-1, -2)) + (W2**2).sum((-1, -2))
+    return sq / (n_in * hidden + hidden * n_out)
+
+
 def batched_forward(
-    genomes: torch.Tensor, X: torch.Tensor, hidden: int, n_out: int = 2
+    genomes: torch.Tensor, X: torch.Tensor, hidden: int, n_out: int = 2, bounded: bool = False
 ) -> torch.Tensor:
     """Outputs of M x P networks on the same inputs in one pass.
 
@@ -119,28 +181,43 @@ def batched_forward(
     """
     W1, b1, W2, b2 = unpack(genomes, X.shape[-1], hidden, n_out)
     H = torch.tanh(torch.einsum("nd,mpdh->mpnh", X, W1) + b1[:, :, None, :])
-    return torch.einsum("mpnh,mpho->mpno", H, W2) + b2[:, :, None, :]
+    return output_layer(torch.einsum("mpnh,mpho->mpno", H, W2) + b2[:, :, None, :], bounded)
 
 
 def batched_mse(
-    genomes: torch.Tensor, X: torch.Tensor, Y: torch.Tensor, mask: torch.Tensor, hidden: int
+    genomes: torch.Tensor,
+    X: torch.Tensor,
+    Y: torch.Tensor,
+    mask: torch.Tensor,
+    hidden: int,
+    bounded: bool = False,
+    decay: torch.Tensor | None = None,
 ) -> torch.Tensor:
-    """Training error of every individual of every network, shape (M, P).
+    """Training loss of every individual of every network, shape (M, P): the MSE over the
+    network's samples, plus decay (M,) x the mean square weight when given.
 
     Y (M, n, n_out) normalised targets (per network), mask (M, n) 1 for training samples.
     """
-    out = batched_forward(genomes, X, hidden, Y.shape[-1])
+    out = batched_forward(genomes, X, hidden, Y.shape[-1], bounded)
     err = ((out - Y[:, None]) ** 2).sum(-1)  # (M, P, n)
     w = mask[:, None, :]
-    return (err * w).sum(-1) / (w.sum(-1) * Y.shape[-1])
+    loss = (err * w).sum(-1) / (w.sum(-1) * Y.shape[-1])
+    if decay is not None:
+        loss = loss + decay[:, None] * weight_penalty(genomes, X.shape[-1], hidden, Y.shape[-1])
+    return loss
 
 
 def forward_single(
-    genome: torch.Tensor, X: torch.Tensor, hidden: int, n_out: int = 2
+    genome: torch.Tensor, X: torch.Tensor, hidden: int, n_out: int = 2, bounded: bool = False
 ) -> torch.Tensor:
     """Reference per-individual forward pass (no batching), (n, n_out)."""
     W1, b1, W2, b2 = unpack(genome, X.shape[-1], hidden, n_out)
-    return torch.tanh(X @ W1 + b1) @ W2 + b2
+    return output_layer(torch.tanh(X @ W1 + b1) @ W2 + b2, bounded)
+
+
+def _input_scale(X, log_inputs: bool) -> np.ndarray:
+    X = np.atleast_2d(np.asarray(X, float))
+    return np.log(X) if log_inputs else X
 
 
 def _to_pm1(v, lo, hi):
@@ -159,9 +236,11 @@ def genetic_search(
     generator: torch.Generator,
     progress: Progress | None = None,
     cancel: Cancel | None = None,
+    bounded: bool = False,
+    decay: torch.Tensor | None = None,
 ):
     """GA over the genomes of M networks at once, in the dtype of X (float32 is faster and
-    ample for a fitness ranking).
+    ample for a fitness ranking); fitness = `batched_mse` (with `bounded` and `decay`).
 
     Returns (best genomes (M, G), best training error per generation (M, generations + 1));
     entry 0 is the best of the random initial population, and with elitism the sequence
@@ -171,7 +250,7 @@ def genetic_search(
     P, G = settings.ga_population, n_weights(X.shape[-1], settings.hidden_neurons, Y.shape[-1])
     dt = X.dtype
     pop = (torch.rand((M, P, G), generator=generator, dtype=dt) * 2 - 1) * GENE_INIT
-    fit = batched_mse(pop, X, Y, mask, settings.hidden_neurons)
+    fit = batched_mse(pop, X, Y, mask, settings.hidden_neurons, bounded, decay)
     history = [fit.min(dim=1).values]
     n_child = P - 1
     n_pairs = (n_child + 1) // 2
@@ -204,7 +283,7 @@ def genetic_search(
         )
         children = torch.clamp(children, -GENE_BOUND, GENE_BOUND)
         pop = torch.cat([elite, children], dim=1)
-        fit = batched_mse(pop, X, Y, mask, settings.hidden_neurons)
+        fit = batched_mse(pop, X, Y, mask, settings.hidden_neurons, bounded, decay)
         history.append(fit.min(dim=1).values)
         if progress is not None:
             progress("ga", g + 1, (g + 1) / settings.ga_generations)
@@ -213,26 +292,44 @@ def genetic_search(
 
 
 def loss_and_gradient(
-    w: torch.Tensor, X: torch.Tensor, Y: torch.Tensor, mask: torch.Tensor, hidden: int
+    w: torch.Tensor,
+    X: torch.Tensor,
+    Y: torch.Tensor,
+    mask: torch.Tensor,
+    hidden: int,
+    bounded: bool = False,
+    decay: torch.Tensor | None = None,
+    val_mask: torch.Tensor | None = None,
 ):
-    """Per-network training MSE (M,) and its gradient (M, G) by backpropagation, written out
-    for the 2-layer network (equal to torch.autograd's, tested; faster than autograd at
-    these sizes).  w (M, G), X (n, d), Y (M, n, n_out), mask (M, n)."""
-    n_out = Y.shape[-1]
-    W1, b1, W2, b2 = unpack(w, X.shape[-1], hidden, n_out)
+    """Per-network training loss (M,) (`batched_mse`) and its gradient (M, G) by
+    backpropagation, written out for the 2-layer network (equal to torch.autograd's,
+    tested; faster than autograd at these sizes).  w (M, G), X (n, d), Y (M, n, n_out),
+    mask (M, n), decay (M,). With val_mask (M, n) also the MSE on those samples (M,)."""
+    n_in, n_out = X.shape[-1], Y.shape[-1]
+    W1, b1, W2, b2 = unpack(w, n_in, hidden, n_out)
     H = torch.tanh(torch.einsum("nd,mdh->mnh", X, W1) + b1[:, None, :])
-    out = torch.bmm(H, W2) + b2[:, None, :]
+    out = output_layer(torch.bmm(H, W2) + b2[:, None, :], bounded)
     cnt = mask.sum(-1) * n_out  # (M,)
     r = (out - Y) * mask[:, :, None]
     loss = (r * r).sum((-1, -2)) / cnt
     dout = 2.0 * r / cnt[:, None, None]  # (M, n, n_out)
+    if bounded:  # d(B tanh(a / B)) / da = 1 - (out / B)^2
+        dout = dout * (1.0 - (out / OUTPUT_BOUND) ** 2)
     gW2 = torch.bmm(H.transpose(1, 2), dout)
     gb2 = dout.sum(1)
     dZ = torch.bmm(dout, W2.transpose(1, 2)) * (1.0 - H * H)
     gW1 = torch.einsum("nd,mnh->mdh", X, dZ)
     gb1 = dZ.sum(1)
+    if decay is not None:
+        scale = (2.0 * decay / (n_in * hidden + hidden * n_out))[:, None, None]
+        loss = loss + decay * weight_penalty(w, n_in, hidden, n_out)
+        gW1, gW2 = gW1 + scale * W1, gW2 + scale * W2
     grad = torch.cat([gW1.reshape(len(w), -1), gb1, gW2.reshape(len(w), -1), gb2], dim=1)
-    return loss, grad
+    if val_mask is None:
+        return loss, grad
+    rv = (out - Y) * val_mask[:, :, None]
+    val = (rv * rv).sum((-1, -2)) / (val_mask.sum(-1).clamp(min=1.0) * n_out)
+    return loss, grad, val
 
 
 ADAM_BETAS = (0.9, 0.999)
@@ -247,13 +344,18 @@ def backpropagate(
     settings: GABPSettings,
     progress: Progress | None = None,
     cancel: Cancel | None = None,
+    bounded: bool = False,
+    decay: torch.Tensor | None = None,
+    val_mask: torch.Tensor | None = None,
 ):
-    """Full-batch training of M networks from their genomes (M, G).
+    """Full-batch training of M networks from their genomes (M, G) on the loss of
+    `loss_and_gradient` (with `bounded`, `decay`).
 
     ``adam``: the update of torch.optim.Adam with its defaults (betas 0.9/0.999, eps 1e-8,
     no weight decay, bias-corrected), written out elementwise (the same numbers, without
     torch.optim's slow first-use import of torch._dynamo). ``sgd``: w -= lr * grad.
-    Returns (trained genomes (M, G), loss per epoch (M, epochs + 1), entry 0 = the start)."""
+    Returns (trained genomes (M, G), loss per epoch (M, epochs + 1), entry 0 = the start,
+    and with val_mask (M, n) the validation MSE per epoch (M, epochs + 1), else None)."""
     if settings.bp_optimizer not in ("adam", "sgd"):
         raise ValueError(f"bp_optimizer must be adam or sgd, got {settings.bp_optimizer!r}")
     w = genomes.detach().clone()
@@ -261,11 +363,18 @@ def backpropagate(
     v = torch.zeros_like(w)
     b1, b2 = ADAM_BETAS
     lr = settings.learning_rate
-    history = []
+    history, val_history = [], []
     step = max(1, settings.bp_epochs // 100)
+
+    def evaluate(w):
+        out = loss_and_gradient(w, X, Y, mask, settings.hidden_neurons, bounded, decay, val_mask)
+        if val_mask is not None:
+            val_history.append(out[2])
+        return out[0], out[1]
+
     for epoch in range(settings.bp_epochs):
         check_cancel(cancel, "bp", epoch)
-        loss, grad = loss_and_gradient(w, X, Y, mask, settings.hidden_neurons)
+        loss, grad = evaluate(w)
         history.append(loss)
         if settings.bp_optimizer == "sgd":
             w -= lr * grad
@@ -277,8 +386,9 @@ def backpropagate(
             w.addcdiv_(m, denom, value=-lr / (1 - b1**t))
         if progress is not None and ((epoch + 1) % step == 0 or epoch + 1 == settings.bp_epochs):
             progress("bp", epoch + 1, (epoch + 1) / settings.bp_epochs)
-    history.append(loss_and_gradient(w, X, Y, mask, settings.hidden_neurons)[0])
-    return w, torch.stack(history, dim=1)
+    history.append(evaluate(w)[0])
+    val = torch.stack(val_history, dim=1) if val_mask is not None else None
+    return w, torch.stack(history, dim=1), val
 
 
 class GABPNetworks:
@@ -294,22 +404,30 @@ class GABPNetworks:
         hidden: int,
         ga_history=None,
         bp_history=None,
+        bounded: bool = False,
+        val_history=None,
+        log_inputs: bool = False,
     ):
         self.genomes = genomes.detach()
+        self.log_inputs = log_inputs  # x_lo, x_hi are then the bounds of log x
         self.x_lo, self.x_hi = np.asarray(x_lo, float), np.asarray(x_hi, float)
         self.y_lo, self.y_hi = np.asarray(y_lo, float), np.asarray(y_hi, float)  # (M, n_out)
         self.hidden = hidden
-        self.ga_history = ga_history  # (M, generations + 1) normalised training MSE
+        self.bounded = bounded
+        self.ga_history = ga_history  # (M, generations + 1) normalised training loss
         self.bp_history = bp_history  # (M, epochs + 1)
+        self.val_history = val_history  # (M, epochs + 1) normalised validation MSE, or None
 
     def predict_all(self, X) -> np.ndarray:
         """(M, n, n_out) physical-unit predictions of every network."""
         Xn = torch.as_tensor(
-            _to_pm1(np.atleast_2d(np.asarray(X, float)), self.x_lo, self.x_hi),
+            _to_pm1(_input_scale(X, self.log_inputs), self.x_lo, self.x_hi),
             dtype=self.genomes.dtype,
         )
         with torch.no_grad():
-            out = batched_forward(self.genomes[:, None, :], Xn, self.hidden, self.y_lo.shape[-1])
+            out = batched_forward(
+                self.genomes[:, None, :], Xn, self.hidden, self.y_lo.shape[-1], self.bounded
+            )
             out = out[:, 0].numpy()
         return _from_pm1(out, self.y_lo[:, None, :], self.y_hi[:, None, :])
 
@@ -327,26 +445,34 @@ def train_gabp(
     masks=None,
     progress: Progress | None = None,
     cancel: Cancel | None = None,
+    decay=None,
+    val_masks=None,
 ) -> GABPNetworks:
     """Train M GA-BP networks on (X (n, d) paper units, Y (n, n_out) outputs).
 
     masks (M, n) of 0/1 selects each network's training samples (default: one network on
-    all). bounds = (lower (4,), upper (4,)) of the inputs. Deterministic for a seed (torch
-    generator; GA in float32, BP in float64; set torch's thread count outside).
+    all); decay: the weight decay of each network (scalar or (M,); default none);
+    val_masks (M, n): samples whose MSE is recorded at every BP epoch (`val_history`).
+    bounds = (lower (4,), upper (4,)) of the inputs. The output layer is
+    `settings.gabp_output_layer`. Deterministic for a seed (torch generator; GA in float32,
+    BP in float64; set torch's thread count outside).
     """
     settings = settings or GABPSettings()
     X = np.atleast_2d(np.asarray(X, float))
     Y = np.atleast_2d(np.asarray(Y, float))
     masks = np.ones((1, len(X))) if masks is None else np.atleast_2d(np.asarray(masks, float))
-    x_lo, x_hi = (np.asarray(b, float) for b in bounds)
+    log_x = settings.gabp_input_scale == "log"
+    x_lo, x_hi = (_input_scale(b, log_x)[0] for b in bounds)
     big = np.where(masks[:, :, None] > 0, Y[None], np.inf)
     small = np.where(masks[:, :, None] > 0, Y[None], -np.inf)
     y_lo, y_hi = big.min(axis=1), small.max(axis=1)  # (M, n_out)
     span = y_hi - y_lo
     pad = np.where(span > 0, 0.0, np.maximum(1e-6, 1e-6 * np.abs(y_lo)))
     y_lo, y_hi = y_lo - pad, y_hi + pad
+    bounded = settings.gabp_output_layer == "bounded"
+    dec = None if decay is None else np.broadcast_to(np.asarray(decay, float), (len(masks),))
     gen = torch.Generator().manual_seed(int(seed))
-    Xn = _to_pm1(X, x_lo, x_hi)
+    Xn = _to_pm1(_input_scale(X, log_x), x_lo, x_hi)
     Yn = _to_pm1(Y[None], y_lo[:, None, :], y_hi[:, None, :])
     # GA in float32 (fitness ranking), BP and the final model in float64
     f32, f64 = torch.float32, torch.float64
@@ -358,8 +484,10 @@ def train_gabp(
         gen,
         progress,
         cancel,
+        bounded,
+        None if dec is None else torch.as_tensor(dec.copy(), dtype=f32),
     )
-    w, bp_hist = backpropagate(
+    w, bp_hist, val_hist = backpropagate(
         g0.to(f64),
         torch.as_tensor(Xn, dtype=f64),
         torch.as_tensor(Yn, dtype=f64),
@@ -367,121 +495,20 @@ def train_gabp(
         settings,
         progress,
         cancel,
+        bounded,
+        None if dec is None else torch.as_tensor(dec.copy(), dtype=f64),
+        None if val_masks is None else torch.as_tensor(np.atleast_2d(val_masks), dtype=f64),
     )
     return GABPNetworks(
-        w, x_lo, x_hi, y_lo, y_hi, settings.hidden_neurons, ga_hist.numpy(), bp_hist.numpy()
+        w,
+        x_lo,
+        x_hi,
+        y_lo,
+        y_hi,
+        settings.hidden_neurons,
+        ga_hist.numpy(),
+        bp_hist.numpy(),
+        bounded,
+        None if val_hist is None else val_hist.numpy(),
+        log_x,
     )
-
-
-def _phase(progress: Progress | None, lo: float, hi: float) -> Progress | None:
-    """Maps a training run's per-phase progress (ga 0..1, then bp 0..1) onto [lo, hi]."""
-    if progress is None:
-        return None
-
-    def report(stage, gen, frac):
-        part = 0.5 * frac if stage == "ga" else 0.5 + 0.5 * frac
-        progress(stage, gen, lo + (hi - lo) * part)
-
-    return report
-
-
-@register_surrogate
-class GABPSurrogate(Surrogate):
-    """One GA-BP network (the first of `networks`) behind the surrogate protocol."""
-
-    name = "gabp"
-    summary = "the paper's GA-BP network"
-    settings = tuple(GABP_SETTINGS.values())
-    seed_stream = "torch"
-
-    def __init__(self, settings, bounds, seed: int = 0) -> None:
-        self.gabp = settings
-        self.bounds = tuple(np.asarray(b, float) for b in bounds)
-        self.seed = int(seed)
-        self.networks: GABPNetworks | None = None
-
-    @classmethod
-    def create(cls, settings: Mapping, bounds, seed: int) -> GABPSurrogate:
-        return cls(GABPSettings.from_settings(settings), bounds, seed)
-
-    def fit(self, X, Y, progress=None, cancel=None) -> GABPSurrogate:
-        self.networks = train_gabp(X, Y, self.bounds, self.gabp, self.seed, None, progress, cancel)
-        return self
-
-    def predict(self, X, return_std: bool = False):
-        if return_std:
-            raise ValueError("a GA-BP network gives no predictive standard deviation")
-        return self.networks.predict(X)
-
-    @classmethod
-    def check_settings(cls, s: Mapping, n_train_max: int, models: int) -> None:
-        h = s["hidden_neurons"]
-        el = models * s["ga_population"] * n_train_max * max(h, 2)
-        if el > MAX_TENSOR_ELEMENTS:
-            raise ValueError(
-                f"the GA's batched tensor would hold {el:.3g} elements (networks "
-                f"{models} x population {s['ga_population']} x samples "
-                f"{n_train_max} x hidden {h}); the limit is "
-                f"{MAX_TENSOR_ELEMENTS:.0e}: lower accuracy_seeds, cv_repeats, "
-                "ga_population or samples"
-            )
-        if el * s["ga_generations"] > MAX_GA_WORK:
-            raise ValueError(
-                f"GA work {el * s['ga_generations']:.3g} exceeds {MAX_GA_WORK:.0e} "
-                "(population x generations x networks x samples too large)"
-            )
-        bp = models * n_train_max * h * s["bp_epochs"]
-        if bp > MAX_BP_WORK:
-            raise ValueError(
-                f"BP work {bp:.3g} exceeds {MAX_BP_WORK:.0e} (epochs x networks "
-                "x samples too large)"
-            )
-
-    @classmethod
-    def describe(cls, s: Mapping, n_in: int, n_out: int) -> dict:
-        h = s["hidden_neurons"]
-        return {"network": {"layers": [n_in, h, n_out], "weights": n_weights(n_in, h, n_out)}}
-
-    @classmethod
-    def assess(cls, settings, bounds, X, Y, seed, plan: AssessPlan, progress=None, cancel=None):
-        """The protocol of `Surrogate.assess` with every network of the assessment trained
-        in one batch: the model with `seed`, the runs' networks (per run: one per CV fold
-        and repeat, one on all samples) with seed + 1."""
-        X, Y = np.asarray(X, float), np.asarray(Y, float)
-        n = len(X)
-        batch = plan.runs * (plan.folds * plan.repeats + 1)
-        share = 1.0 / (1 + batch) if batch else 1.0
-        model = cls.create(settings, bounds, seed).fit(X, Y, _phase(progress, 0.0, share), cancel)
-        report = initial_report(model, X, Y, plan)
-        if plan.runs == 0:
-            return model, report
-        test = kfold_masks(n, plan.folds, plan.repeats, plan.rng)
-        per_run = np.vstack([np.ones((1, n)), (~test).reshape(-1, n).astype(float)])
-        nets = train_gabp(
-            X,
-            Y,
-            model.bounds,
-            model.gabp,
-            seed + 1,
-            np.tile(per_run, (plan.runs, 1)),
-            _phase(progress, share, 1.0),
-            cancel,
-        )
-        P = nets.predict_all(X)  # (M, n, n_out)
-        k = len(per_run)
-        cv_runs = []
-        for s in range(plan.runs):
-            reps = []
-            for r in range(plan.repeats):
-                block = P[s * k + 1 : (s + 1) * k].reshape(plan.repeats, plan.folds, n, -1)
-                oof = np.einsum("kn,knj->nj", test[r].astype(float), block[r])
-                reps.append(output_metrics(Y, oof, plan.names))
-            if reps:
-                cv_runs.append(mean_over_repeats(reps))
-        report["cv"] = summarize_metrics(cv_runs) if cv_runs else None
-        if plan.has_holdout:
-            Ph = nets.predict_all(plan.X_hold)
-            report["holdout"] = summarize_metrics(
-                [output_metrics(plan.Y_hold, Ph[s * k], plan.names) for s in range(plan.runs)]
-            )
-        return model, report

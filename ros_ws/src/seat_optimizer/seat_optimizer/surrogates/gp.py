@@ -218,7 +218,14 @@ class GPSurrogate(Surrogate):
             GaussianProcess(self.kernel, self.restarts, self.seed + 7919 * j).fit(U, Y[:, j])
             for j in range(Y.shape[1])
         ]
+        self.log_outputs = np.full(Y.shape[1], self.output_transform == "log")
         return self
+
+    def fitted_info(self) -> dict:
+        return {
+            "log_outputs": [bool(v) for v in self.log_outputs],
+            "lengthscales_unit": [[float(v) for v in gp.lengthscales] for gp in self.gps],
+        }
 
     def predict(self, X, return_std: bool = False):
         """(n, n_out) predictions in physical units; with return_std also the predictive standard
