@@ -157,14 +157,16 @@ def summary_text(result: dict) -> str:
     params = sel.get("params") or {}
     design = ", ".join(f"{k.split('_')[0]}={_f(v)}" for k, v in params.items())
     sur = result.get("surrogate") or {}
-    r2 = (sur.get("tr") or {}).get("r2")
+    r2 = (sur.get("r2") or {}).get("tr") or {}
     total = (result.get("timing_s") or {}).get("total")
-    return (
+    text = (
         f"{PROG}: selected {design or 'none'} (N/mm, N s/mm): TR {_f(sim.get('tr'))} at "
         f"{_f(sim.get('f_hz'))} Hz; baseline TR {_f(base.get('tr'))} at "
         f"{_f(base.get('f_hz'))} Hz; {len(result.get('pareto_front') or [])} front designs, "
-        f"surrogate R2(tr) {_f(r2, '.3f')}, {_f(total, '.2f')} s"
+        f"surrogate R2(tr) train {_f(r2.get('train'), '.3f')} / hold-out "
+        f"{_f(r2.get('model_holdout'), '.3f')}, {_f(total, '.2f')} s"
     )
+    return "\n".join([text] + [f"{PROG}: WARN: {w}" for w in result.get("warnings") or []])
 
 
 def run(args: argparse.Namespace, outputs: StagedOutputs, bar: ProgressBar | None) -> dict:

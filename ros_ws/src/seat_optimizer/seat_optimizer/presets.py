@@ -8,11 +8,24 @@ from collections.abc import Mapping
 from types import MappingProxyType
 from typing import Any
 
+# paper = the defaults (Table 3 with the GA-BP safeguards); paper_published = without them;
 # the improved pipeline at the paper's budget of true simulations (30 samples + 50 verified):
 # 20 LHS samples + 6 rounds x 5 infill + 30 verified = 80
 PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
     {
         "paper": MappingProxyType({}),
+        # GA-BP exactly as the paper trains it, without the safeguards (docs/optimizer.md)
+        "paper_published": MappingProxyType(
+            {
+                "gabp_input_scale": "linear",
+                "gabp_output_transform": "none",
+                "gabp_output_layer": "linear",
+                "gabp_weight_decays": "0",
+                "gabp_selection_folds": 0,
+                "gabp_ensemble": 1,
+                "surrogate_sd_penalty": 0.0,
+            }
+        ),
         "improved": MappingProxyType(
             {
                 "surrogate": "gp",
