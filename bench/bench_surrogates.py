@@ -52,7 +52,6 @@ def row_of(res: dict) -> dict:
     hv = res["hypervolume"]
     sel = res["selected"] or {}
     P = np.array([[r[n] for n in names] for r in res["predicted_front"]], float)
-    ref = res["hypervolume"].get("reference_compute_s", 0.0)
     return {
         "hv_ratio": hv.get("ratio", float("nan")),
         "err": {n: (sel.get("relative_error_pct") or {}).get(n, float("nan")) for n in names},
@@ -60,7 +59,7 @@ def row_of(res: dict) -> dict:
         "min_pred": dict(zip(names, P.min(axis=0))) if len(P) else {},
         "r2": res["surrogate"]["r2"],
         "warnings": len(res["warnings"]),
-        "time_s": res["timing_s"]["total"] - ref,
+        "time_s": res["timing_s"]["total"] - res["timing_s"].get("reference", 0.0),
     }
 
 

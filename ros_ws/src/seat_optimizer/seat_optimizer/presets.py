@@ -34,6 +34,9 @@ PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
                 "infill_rounds": 6,
                 "infill_points": 5,
                 "verify_points": 30,
+                # infill resolves the model's doubt by simulating where it proposes: no
+                # pessimism, or NSGA-II keeps away from where it is unsure (HV ratio lower)
+                "surrogate_sd_penalty": 0.0,
             }
         ),
     }
