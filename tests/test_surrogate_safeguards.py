@@ -252,3 +252,14 @@ def test_result_puts_out_of_sample_r2_next_to_train_r2():
     assert res["status"] == ("WARN" if res["warnings"] else "OK")
     for row in res["predicted_front"]:
         assert row["tr"] > 0 and row["f_hz"] > 0 and row["tr_sd"] >= 0
+
+
+def test_bad_gabp_settings_are_refused_with_a_reason():
+    with pytest.raises(ValueError, match="gabp_weight_decays must be comma-separated"):
+        pl.OptimizerConfig(gabp_weight_decays="0,big")
+    with pytest.raises(ValueError, match="at least one value"):
+        pl.OptimizerConfig(gabp_weight_decays="")
+    with pytest.raises(ValueError, match="a value of gabp_weight_decays"):
+        pl.OptimizerConfig(gabp_weight_decays="0,-1")
+    with pytest.raises(ValueError, match="gabp_ensemble"):
+        pl.OptimizerConfig(gabp_ensemble=0)
