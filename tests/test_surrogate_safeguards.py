@@ -216,7 +216,7 @@ def test_judge_names_each_doubt():
 
     sur = {"r2": {"tr": row(0.99, -1.0, 0.2, 0.3), "f_hz": row(0.99, 0.9, 0.9, 0.95)}}
     sel = {"relative_error_pct": {"tr": 1.0, "f_hz": 12.5}}
-    w = judge(ctx, sur, sel, np.array([[1.1, 0.9], [-0.2, 0.8]]), 2)
+    w = judge(ctx, sur, sel, np.array([[1.1, 0.9], [-0.2, 0.8]]), 2, [True, True])
     assert len(w) == 4
     assert "hold-out R^2 of tr is 0.30 (train 0.99)" in w[0]
     assert "predicted f_hz is 12.5 % off" in w[1]
@@ -224,7 +224,9 @@ def test_judge_names_each_doubt():
     assert "only 2 verified" in w[3]
     good = {"r2": {"tr": row(0.99, 0.9, 0.9, 0.9), "f_hz": row(0.99, 0.9, 0.9, 0.9)}}
     ok = {"relative_error_pct": {"tr": 1.0, "f_hz": 2.0}}
-    assert judge(ctx, good, ok, np.array([[1.1, 0.9]]), 12) == []
+    assert judge(ctx, good, ok, np.array([[1.1, 0.9]]), 12, [True, True]) == []
+    # a signed output (some training samples <= 0) may be predicted <= 0
+    assert judge(ctx, good, ok, np.array([[-1.1, 0.9]]), 12, [False, True]) == []
 
 
 def test_result_puts_out_of_sample_r2_next_to_train_r2():

@@ -107,8 +107,12 @@ R2_WARN = 0.5  # out-of-sample R^2 below this: the surrogate is not trusted
 SELECTED_ERROR_WARN_PCT = 5.0  # the selected design's prediction error
 
 
-def judge(ctx: RunContext, surrogate: dict, selected: dict | None, predicted, front_size) -> list:
-    """One-line reasons why the result is doubtful (empty: none found)."""
+def judge(
+    ctx: RunContext, surrogate: dict, selected: dict | None, predicted, front_size, positive
+) -> list:
+    """One-line reasons why the result is doubtful (empty: none found); `positive`: per
+    output, whether every training sample of it is positive (a prediction <= 0 of such an
+    output is non-physical)."""
     names, out = ctx.problem.output_names, []
     for n, row in surrogate["r2"].items():
         kind = next((k for k in ("model_holdout", "holdout", "cv") if row[k] is not None), None)
@@ -129,7 +133,7 @@ def judge(ctx: RunContext, surrogate: dict, selected: dict | None, predicted, fr
     P = np.asarray(predicted, float).reshape(-1, len(names))
     for j, n in enumerate(names):
         bad = int(np.count_nonzero(P[:, j] <= 0))
-        if bad:
+        if bad and positive[j]:
             out.append(f"predicted front: {bad} designs with {n} <= 0 predicted (non-physical)")
     if ctx.problem.n_obj > 1 and front_size < 3:
         out.append(f"front: only {front_size} verified non-dominated designs")
@@ -164,7 +168,8 @@ def report(
     if proposals.SD is not None:
         for row, sd in zip(predicted, proposals.SD):
             row.update({f"{n}_sd": float(v) for n, v in zip(names, sd)})
-    warnings = judge(ctx, sur, decision.selected, proposals.P, len(front))
+    positive = np.all(samples.Y > 0, axis=0)
+    warnings = judge(ctx, sur, decision.selected, proposals.P, len(front), positive)
     result = {
         "status": "WARN" if warnings else "OK",
         "warnings": warnings,
