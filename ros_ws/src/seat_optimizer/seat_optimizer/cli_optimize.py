@@ -183,25 +183,30 @@ def summary_text(result: dict) -> str:
     params = sel.get("params") or {}
     design = ", ".join(f"{k.split('_')[0]}={_f(v)}" for k, v in params.items())
     sur = result.get("surrogate") or {}
-    r2 = (sur.get("tr") or {}).get("r2")
+    r2 = (sur.get("r2") or {}).get("tr") or {}
     total = (result.get("timing_s") or {}).get("total")
+    warns = [f"{PROG}: WARN: {w}" for w in result.get("warnings") or []]
     if "seat" in sim:  # the comfort problem
-        r2 = (sur.get("seat") or {}).get("r2")
+        r2s = (sur.get("r2") or {}).get("seat") or {}
         unmet = [c["name"] for c in result.get("constraints") or [] if not c["met"]]
-        return (
+        text = (
             f"{PROG}: selected {design or 'none'} (N/mm, N s/mm): SEAT {_f(sim.get('seat'))}, "
             f"travel {_f(sim.get('travel_mm'))} mm r.m.s.; baseline SEAT "
             f"{_f(base.get('seat'))}, travel {_f(base.get('travel_mm'))} mm; "
             f"{'constraints met' if not unmet else 'NOT met: ' + ', '.join(unmet)}; "
             f"{len(result.get('pareto_front') or [])} front designs, surrogate R2(seat) "
-            f"{_f(r2, '.3f')}, {_f(total, '.2f')} s"
+            f"train {_f(r2s.get('train'), '.3f')} / hold-out "
+            f"{_f(r2s.get('model_holdout'), '.3f')}, {_f(total, '.2f')} s"
         )
-    return (
+        return "\n".join([text, *warns])
+    text = (
         f"{PROG}: selected {design or 'none'} (N/mm, N s/mm): TR {_f(sim.get('tr'))} at "
         f"{_f(sim.get('f_hz'))} Hz; baseline TR {_f(base.get('tr'))} at "
         f"{_f(base.get('f_hz'))} Hz; {len(result.get('pareto_front') or [])} front designs, "
-        f"surrogate R2(tr) {_f(r2, '.3f')}, {_f(total, '.2f')} s"
+        f"surrogate R2(tr) train {_f(r2.get('train'), '.3f')} / hold-out "
+        f"{_f(r2.get('model_holdout'), '.3f')}, {_f(total, '.2f')} s"
     )
+    return "\n".join([text, *warns])
 
 
 def run(args: argparse.Namespace, outputs: StagedOutputs, bar: ProgressBar | None) -> dict:
