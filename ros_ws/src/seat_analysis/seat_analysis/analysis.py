@@ -11,12 +11,14 @@ Settings: settings.analysis_settings() (the node's parameters, analyze_bag's -p)
 
 from __future__ import annotations
 
+import collections
 import math
 
 import numpy as np
 
 from . import comfort, ingest, metrics, spectral, transmissibility
 from . import status as _status
+from .exposure import HORIZONTAL, HorizontalAxes
 from .result import AnalysisResult
 from .settings import (
     RESTART_ALL,
@@ -34,6 +36,8 @@ __all__ = [
     "SeatAnalysis",
     "analysis_settings",
     "aligner_for",
+    "aligner_kwargs",
+    "estimator_for",
     "analyze_records",
     "check_settings",
     "default_settings",
@@ -43,21 +47,50 @@ __all__ = [
 _HINT_VALUES = 40  # excitation frequencies noted before the track becomes a hint
 
 
+def aligner_kwargs(settings: dict) -> dict:
+    """The StreamAligner arguments of (validated) analysis settings."""
+    return {
+        "rate_hz": settings["rate_hz"] or None,
+        "max_interp_gap_s": settings["max_interp_gap_s"] or None,
+        "dc_cutoff_hz": settings["dc_cutoff_hz"],
+        "latency_s": settings["latency_s"],
+    }
+
+
 def aligner_for(settings: dict) -> ingest.StreamAligner:
     """The stream aligner of (validated) analysis settings."""
-    return ingest.StreamAligner(
-        rate_hz=settings["rate_hz"] or None,
-        max_interp_gap_s=settings["max_interp_gap_s"] or None,
-        dc_cutoff_hz=settings["dc_cutoff_hz"],
-        latency_s=settings["latency_s"],
+    return ingest.StreamAligner(**aligner_kwargs(settings))
+
+
+def estimator_for(
+    settings: dict, fs: float, method: str | None = None
+) -> spectral.TransmissibilityEstimator:
+    """The transmissibility estimator of (validated) analysis settings at `fs`."""
+    s = settings
+    if s["band_high_hz"] >= fs / 2:
+        raise ValueError(
+            f"band_high_hz ({s['band_high_hz']:g} Hz) is above the Nyquist "
+            f"frequency of the {fs:g} Hz input"
+        )
+    return spectral.TransmissibilityEstimator(
+        fs,
+        resolution_hz=s["resolution_hz"],
+        window=s["window"],
+        overlap=s["overlap"],
+        averaging=s["averaging"],
+        forgetting_time_s=s["forgetting_time_s"],
+        method=method or s["method"],
+        f_max_hz=min(fs / 2, max(s["spectrum_max_hz"], s["band_high_hz"]) * 1.5),
     )
 
 
 class SeatAnalysis:
     """Streaming seat analysis. Push samples, call `process()`, read `result()`."""
 
-    def __init__(self, settings: dict | None = None):
+    def __init__(self, settings: dict | None = None, record_s: float = 0.0):
+        """record_s: keep the newest aligned samples of this many seconds for `record()`."""
         self.settings = check_settings(settings or {})
+        self._record_s = float(record_s)
         self._hint_track: list[float] = []
         self._hint: str | None = None
         self._swept = [math.inf, -math.inf]  # lowest/highest excitation frequency noted [Hz]
@@ -78,11 +111,18 @@ class SeatAnalysis:
 
     def _build_aligner(self) -> None:
         self._aligner = aligner_for(self.settings)
+        self._horizontal = (
+            HorizontalAxes(aligner_for(self.settings))
+            if self.settings["exposure_axes"] == "xyz"
+            else None
+        )
         self._estimator = None
         self._streams: comfort.WeightedStreams | None = None
         self._fs = None
         self._t_first = None
         self._t_last = None
+        self._kept: collections.deque[ingest.AlignedBlock] = collections.deque()
+        self._kept_n = 0
 
     def reset(self) -> None:
         """Clear data, averages, counters and the excitation hint (settings kept)."""
@@ -92,31 +132,31 @@ class SeatAnalysis:
         self._build_aligner()
 
     def _build_estimator(self, fs: float) -> None:
-        s = self.settings
-        if s["band_high_hz"] >= fs / 2:
-            raise ValueError(
-                f"band_high_hz ({s['band_high_hz']:g} Hz) is above the Nyquist "
-                f"frequency of the {fs:g} Hz input"
-            )
-        self._estimator = spectral.TransmissibilityEstimator(
-            fs,
-            resolution_hz=s["resolution_hz"],
-            window=s["window"],
-            overlap=s["overlap"],
-            averaging=s["averaging"],
-            forgetting_time_s=s["forgetting_time_s"],
-            method=s["method"],
-            f_max_hz=min(fs / 2, max(s["spectrum_max_hz"], s["band_high_hz"]) * 1.5),
-        )
+        self._estimator = estimator_for(self.settings, fs)
         if self._hint is not None:
             self._estimator.set_excitation_hint(self._hint)
 
     # ------------------------------------------------------------------ input
     def push(self, stream: str, stamps_s, values) -> None:
-        self._aligner.push(stream, stamps_s, values)
+        """Samples of "floor", "seat" or the seat's horizontal axes "seat_x", "seat_y"
+        (used with exposure_axes = xyz, ignored otherwise)."""
+        axis = _horizontal_axis(stream)
+        if axis is None:
+            self._aligner.push(stream, stamps_s, values)
+        elif self._horizontal is not None:
+            self._horizontal.push(axis, stamps_s, values)
 
     def push_sample(self, stream: str, stamp_s: float, value: float) -> None:
-        self._aligner.push_sample(stream, stamp_s, value)
+        axis = _horizontal_axis(stream)
+        if axis is None:
+            self._aligner.push_sample(stream, stamp_s, value)
+        elif self._horizontal is not None:
+            self._horizontal.push_sample(axis, stamp_s, value)
+
+    @property
+    def wants_horizontal(self) -> bool:
+        """True when the seat's x and y are analysed (exposure_axes = xyz)."""
+        return self._horizontal is not None
 
     def note_excitation_frequency(self, frequency_hz: float) -> None:
         """Instantaneous excitation frequency (simulator's `excitation/frequency`), NaN for
@@ -137,6 +177,8 @@ class SeatAnalysis:
         blocks = self._aligner.flush() if final else self._aligner.pull()
         for b in blocks:
             self._fold(b)
+        if self._horizontal is not None:
+            self._horizontal.process(final)
         return sum(len(b) for b in blocks)
 
     def _fold(self, b: ingest.AlignedBlock) -> None:
@@ -149,9 +191,43 @@ class SeatAnalysis:
             self._estimator.break_continuity()
         self._estimator.update(b.floor, b.seat)
         self._streams.update(b)
+        if self._record_s > 0:
+            self._keep(b)
         if self._t_first is None:
             self._t_first = b.t0_s
         self._t_last = b.t0_s + len(b) / b.fs
+
+    def keep_record(self, seconds: float) -> None:
+        """Keep the newest `seconds` of aligned samples for `record()` from now (0: none)."""
+        self._record_s = float(seconds)
+        if self._record_s <= 0:
+            self._kept.clear()
+            self._kept_n = 0
+
+    def _keep(self, b: ingest.AlignedBlock) -> None:
+        self._kept.append(b)
+        self._kept_n += len(b)
+        while self._kept and self._kept_n - len(self._kept[0]) >= self._record_s * b.fs:
+            self._kept_n -= len(self._kept.popleft())
+
+    def record(self):
+        """The kept aligned samples as a condition.record.Record (None before any)."""
+        from .condition.record import Record
+
+        if not self._kept:
+            return None
+        starts, pos = [0], 0
+        for b in self._kept:
+            if b.starts_new_segment and pos:
+                starts.append(pos)
+            pos += len(b)
+        return Record(
+            self._fs,
+            np.concatenate([b.floor for b in self._kept]),
+            np.concatenate([b.seat for b in self._kept]),
+            np.asarray(starts, dtype=np.int64),
+            self._aligner.counters,
+        )
 
     # ------------------------------------------------------------------ output
     @property
@@ -184,6 +260,9 @@ class SeatAnalysis:
         res.duration_s = float(self._t_last - self._t_first)
         res.floor = metrics.stream_values("floor", self._streams.metrics["floor"], s)
         res.seat = metrics.stream_values("seat", self._streams.metrics["seat"], s)
+        res.weighting = s["weighting"]
+        if self._horizontal is not None:
+            res.seat_axes = dict(self._horizontal.values())
         if self._estimator.samples >= self._estimator.nperseg:
             transmissibility.fill(res, self._estimator.result(), s, self._swept)
         metrics.fill_pairs(res, s)
@@ -197,6 +276,12 @@ class SeatAnalysis:
         return _status.status(res, self.settings, received, self._fs, progress)
 
 
+def _horizontal_axis(stream: str) -> str | None:
+    """ "x" for "seat_x", "y" for "seat_y", None for the aligner's own streams."""
+    axis = stream[5:] if stream.startswith("seat_") else ""
+    return axis if axis in HORIZONTAL else None
+
+
 def analyze_records(
     floor_stamps,
     floor_values,
@@ -204,13 +289,17 @@ def analyze_records(
     seat_values,
     settings: dict | None = None,
     excitation_frequency=None,
+    seat_horizontal: dict | None = None,
 ) -> AnalysisResult:
-    """Offline: the same pipeline over whole records (analyze_bag)."""
+    """Offline: the same pipeline over whole records (analyze_bag). `seat_horizontal`:
+    axis ("x", "y") -> (stamps, values) of the seat's horizontal axes (exposure_axes xyz)."""
     a = SeatAnalysis(settings)
     if excitation_frequency is not None:
         for f in np.asarray(excitation_frequency, float):
             a.note_excitation_frequency(f)
     a.push("floor", floor_stamps, floor_values)
     a.push("seat", seat_stamps, seat_values)
+    for axis, (stamps, values) in (seat_horizontal or {}).items():
+        a.push(f"seat_{axis}", stamps, values)
     a.process(final=True)
     return a.result()

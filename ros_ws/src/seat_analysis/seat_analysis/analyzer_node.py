@@ -15,20 +15,22 @@ import math
 import sys
 import time
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from operator import attrgetter
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import AccelStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import Imu
-from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
+from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension, String
 from std_srvs.srv import Trigger
 
+from seat_common.jsonable import json_text
 from seat_common.ros import (
     declare_settings,
     diagnostic_array,
@@ -37,7 +39,12 @@ from seat_common.ros import (
     watch_parameters,
 )
 from seat_common.topics import (
+    CONDITION_TOPIC,
     DEFAULT_NAMESPACE,
+    EXPOSURE_A8_TOPIC,
+    EXPOSURE_TIME_TO_ACTION_TOPIC,
+    EXPOSURE_TIME_TO_LIMIT_TOPIC,
+    EXPOSURE_VDV_TOPIC,
     PEAK_TOPIC,
     RESONANCE_TOPIC,
     SEAT_VALUE_TOPIC,
@@ -45,7 +52,9 @@ from seat_common.topics import (
 )
 
 from .analysis import AnalysisResult, SeatAnalysis, analysis_settings, check_settings
-from .diagnostics import fmt, result_values
+from .condition import assess
+from .condition.baseline import Baseline, load_baseline
+from .diagnostics import exposure_status, fmt, result_values
 from .ingest import STREAMS
 from .node_settings import NODE_SETTINGS, check_node_settings
 
@@ -58,7 +67,19 @@ MESSAGE_TYPES = {  # message_type -> (type, field holding the acceleration vecto
     "accel_stamped": (AccelStamped, "accel.linear"),
 }
 
-_RESUBSCRIBE_RESET = {"floor_topic", "seat_topic", "message_type", "axis"}
+_RESUBSCRIBE_RESET = {"floor_topic", "seat_topic", "message_type", "axis", "exposure_axes"}
+_LEVELS = {
+    "OK": DiagnosticStatus.OK,
+    "WARN": DiagnosticStatus.WARN,
+    "ERROR": DiagnosticStatus.ERROR,
+}
+# result metric -> its exposure topic (std_msgs/Float64)
+_EXPOSURE_TOPICS = {
+    "a8": EXPOSURE_A8_TOPIC,
+    "vdv_day": EXPOSURE_VDV_TOPIC,
+    "time_to_action_h": EXPOSURE_TIME_TO_ACTION_TOPIC,
+    "time_to_limit_h": EXPOSURE_TIME_TO_LIMIT_TOPIC,
+}
 
 
 def transmissibility_message(res: AnalysisResult) -> Float64MultiArray | None:
@@ -88,7 +109,11 @@ class AnalyzerNode(Node):
         self._values_now = {**settings, **node_values}
         self._staged: dict | None = None
 
-        self._analysis = SeatAnalysis(settings)
+        self._baseline: Baseline | None = self._load_baseline(node_values["baseline"])
+        self._analysis = self._new_analysis(settings)
+        self._condition: dict | None = None  # the last assessment (condition JSON)
+        self._condition_job: Future | None = None
+        self._condition_pool = ThreadPoolExecutor(1, thread_name_prefix="condition")
         self._subs: dict = {}
         self._excitation_sub = None
         self._result: AnalysisResult | None = None
@@ -110,6 +135,12 @@ class AnalyzerNode(Node):
         self._pub_resonance = self.create_publisher(Float64, RESONANCE_TOPIC, 10)
         self._pub_seat = self.create_publisher(Float64, SEAT_VALUE_TOPIC, 10)
         self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._pub_exposure = {
+            name: self.create_publisher(Float64, topic, 10)
+            for name, topic in _EXPOSURE_TOPICS.items()
+        }
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self._pub_condition = self.create_publisher(String, CONDITION_TOPIC, latched)
         self.create_service(Trigger, "~/reset", self._on_reset)
 
         self._subscribe_inputs()
@@ -132,6 +163,7 @@ class AnalyzerNode(Node):
         settings = check_settings({k: values[k] for k in self._analysis_specs})
         node_values = {k: values[k] for k in NODE_SETTINGS}
         check_node_settings(node_values)
+        self._load_baseline(node_values["baseline"])
         for name in ("floor_topic", "seat_topic", "excitation_topic"):
             if node_values[name]:
                 try:
@@ -142,6 +174,15 @@ class AnalyzerNode(Node):
                         f"name: {' '.join(str(exc).split())}"
                     ) from None
         return settings, node_values
+
+    @staticmethod
+    def _load_baseline(path: str) -> Baseline | None:
+        """The baseline of the `baseline` parameter (None when empty); ValueError."""
+        return load_baseline(path) if path else None
+
+    def _new_analysis(self, settings: dict) -> SeatAnalysis:
+        window = self._values_now["condition_window_s"] if self._baseline is not None else 0.0
+        return SeatAnalysis(settings, record_s=window)
 
     def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
         self._staged, result = stage_parameters(self._values_now, parameters, self._validate_change)
@@ -172,8 +213,12 @@ class AnalyzerNode(Node):
         self._values_now = new
         analysis_changed = {k: new[k] for k in changed if k in self._analysis_specs}
         note = ""
+        if changed & {"baseline", "condition_window_s"}:
+            self._baseline = self._load_baseline(new["baseline"])
+            self._analysis.keep_record(new["condition_window_s"] if self._baseline else 0.0)
+            self._condition = None
         if changed & _RESUBSCRIBE_RESET:
-            self._analysis = SeatAnalysis({k: new[k] for k in self._analysis_specs})
+            self._analysis = self._new_analysis({k: new[k] for k in self._analysis_specs})
             self._subscribe_inputs()
             self._after_reset()
             note = " (re-subscribed, analysis restarted)"
@@ -218,7 +263,12 @@ class AnalyzerNode(Node):
                 msg_type, self._topic(stream), self._input_callback(stream, value_of), qos
             )
             for stream in STREAMS
+            if not (stream == "seat" and self._analysis.wants_horizontal)
         }
+        if self._analysis.wants_horizontal:  # exposure_axes xyz: the seat's x, y as well
+            self._subs["seat"] = self.create_subscription(
+                msg_type, self._topic("seat"), self._seat_xyz_callback(attrgetter(field)), qos
+            )
 
     def _input_callback(self, stream: str, value_of: Callable) -> Callable:
         push = self._analysis.push_sample  # the analysis is replaced only with the callbacks
@@ -226,6 +276,19 @@ class AnalyzerNode(Node):
         def on_sample(msg) -> None:
             stamp = msg.header.stamp
             push(stream, stamp.sec + stamp.nanosec * 1e-9, value_of(msg))
+
+        return on_sample
+
+    def _seat_xyz_callback(self, vector_of: Callable) -> Callable:
+        push = self._analysis.push_sample
+
+        def on_sample(msg) -> None:
+            stamp = msg.header.stamp
+            t = stamp.sec + stamp.nanosec * 1e-9
+            vec = vector_of(msg)
+            push("seat", t, vec.z)
+            push("seat_x", t, vec.x)
+            push("seat_y", t, vec.y)
 
         return on_sample
 
@@ -259,6 +322,14 @@ class AnalyzerNode(Node):
                 if key in self._timer_handles:
                     self.destroy_timer(self._timer_handles[key])
                 self._timer_handles[key] = self.create_timer(period, callback)
+        if "condition_period_s" in changed or "condition" not in self._timer_handles:
+            if self._timer_handles.get("condition") is not None:
+                self.destroy_timer(self._timer_handles["condition"])
+            self._timer_handles["condition"] = self.create_timer(
+                v["condition_period_s"],
+                self._on_condition,
+                clock=Clock(clock_type=ClockType.STEADY_TIME),
+            )
         if "idle_flush_s" in changed or "idle" not in self._timer_handles:
             if self._timer_handles.get("idle") is not None:
                 self.destroy_timer(self._timer_handles["idle"])
@@ -399,11 +470,16 @@ class AnalyzerNode(Node):
         ):
             if math.isfinite(value):
                 pub.publish(Float64(data=float(value)))
+        for name, pub in self._pub_exposure.items():
+            value = getattr(res, name)
+            if isinstance(value, float) and math.isfinite(value):
+                pub.publish(Float64(data=value))
 
     # ------------------------------------------------------------------ services
     def _on_reset(self, request, response):
         self._analysis.reset()
         self._after_reset()
+        self._condition = None
         response.success = True
         response.message = "averages, data and counters cleared"
         self.get_logger().info("reset: averages, data and counters cleared")
@@ -470,13 +546,85 @@ class AnalyzerNode(Node):
         if not self._values_now["publish_diagnostics"]:
             return
         self._process()
+        self._collect_condition()
         res = self._current_result()
         now = self._now_s()
         ages = {s: 0.0 if t is None else max(0.0, now - t) for s, t in self._last_input.items()}
         level, message = self._level(res, ages)
-        self._pub_diag.publish(
-            diagnostic_array(self, STATUS_NAME, level, message, self.diagnostic_values(res, ages))
+        msg = diagnostic_array(self, STATUS_NAME, level, message, self.diagnostic_values(res, ages))
+        main = msg.status[0]
+        level, message, values = exposure_status(res)
+        self._add_status(msg, f"{main.name} exposure", level, message, values)
+        if self._baseline is not None:
+            self._add_status(msg, f"{main.name} condition", *self._condition_status())
+        self._pub_diag.publish(msg)
+
+    @staticmethod
+    def _add_status(msg: DiagnosticArray, name: str, level: str, message: str, values) -> None:
+        """Another DiagnosticStatus beside the node's main one (same hardware_id)."""
+        status = DiagnosticStatus(
+            name=name, hardware_id=msg.status[0].hardware_id, level=_LEVELS[level], message=message
         )
+        status.values = [KeyValue(key=str(k), value=fmt(v)) for k, v in values.items()]
+        msg.status.append(status)
+
+    # ------------------------------------------------------------------ condition
+    def _on_condition(self) -> None:
+        """Steady-clock tick: assess the kept record against the baseline in the worker
+        thread (identification runs model simulations; the executor keeps spinning)."""
+        self._collect_condition()
+        if self._baseline is None or self._condition_job is not None:
+            return
+        record = self._analysis.record()
+        if record is None:
+            return
+        settings = dict(self._analysis.settings)
+        self._condition_job = self._condition_pool.submit(
+            _assess, self._current_result(), record, self._baseline, settings
+        )
+
+    def _collect_condition(self) -> None:
+        job = self._condition_job
+        if job is None or not job.done():
+            return
+        self._condition_job = None
+        self._condition = job.result()
+        self._pub_condition.publish(String(data=json_text(self._condition)))
+        if self._condition["status"] != "OK":
+            self.get_logger().warn("condition: " + "; ".join(self._condition["findings"]))
+
+    def _condition_status(self) -> tuple[str, str, dict]:
+        c = self._condition
+        if c is None:
+            period = self._values_now["condition_period_s"]
+            return "OK", f"waiting for the first assessment (every {period:g} s)", {}
+        values = {
+            "baseline": c["baseline"]["source"],
+            "identification": c["identification"],
+            **{
+                k: c.get(k)
+                for k in ("resonance_shift_pct", "damping_change_pct", "peak_change_pct")
+            },
+            **{f"{k}_estimate": v for k, v in c["estimate"].items()},
+            **{f"{k}_change_pct": v for k, v in c["change_pct"].items()},
+        }
+        message = "; ".join(c["findings"]) or "as the baseline"
+        return c["status"], message, values
+
+    def destroy_node(self) -> None:
+        self._condition_pool.shutdown(wait=False, cancel_futures=True)
+        super().destroy_node()
+
+
+def _assess(result: AnalysisResult, record, baseline: Baseline, settings: dict) -> dict:
+    """The condition JSON of a result and its record (in the worker thread; never raises)."""
+    try:
+        return assess.condition(
+            result, baseline, assess.identify(record, baseline, settings), settings
+        )
+    except Exception as exc:  # a core bug: report it as a doubtful condition
+        why = " ".join(str(exc).split()) or type(exc).__name__
+        return assess.condition(result, baseline, {"error": f"assessment failed: {why}"}, settings)
 
 
 def _make_node() -> AnalyzerNode:

@@ -36,6 +36,7 @@ import io
 import math
 import sys
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -45,7 +46,10 @@ from seat_common.cli import CliError, CliParser, StagedOutputs, run_staged
 from seat_common.jsonable import json_text
 from seat_common.settings import parse_overrides
 
-from . import analysis, metrics, status
+from . import analysis, exposure, metrics, status
+from .condition import assess
+from .condition import record as crecord
+from .condition.baseline import Baseline, load_baseline
 
 PROG = "analyze_bag"
 DEFAULT_FLOOR_TOPIC = topics.absolute(topics.FLOOR_TOPIC)
@@ -156,6 +160,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("bag", metavar="BAG_DIR", help="rosbag2 bag directory (or .mcap/.db3 file)")
     _add_topic_flags(p)
     _add_analysis_flags(p, analysis.analysis_settings())
+    c = p.add_argument_group("condition")
+    c.add_argument(
+        "--baseline",
+        metavar="REF",
+        help="the healthy seat: an analyze_bag JSON or a calibrated seat YAML; adds the "
+        "'condition' object (shifts, identified K1/C1, findings)",
+    )
     o = p.add_argument_group("output")
     o.add_argument("--json", metavar="FILE", help="write the JSON result here")
     o.add_argument("--plot", metavar="PNG", help="write the three-panel figure here")
@@ -203,6 +214,7 @@ class BagData:
     seat: bag_io.AccelSeries
     excitation_topic: str | None  # the topic used as the hint, None if none
     excitation_frequency: np.ndarray | None
+    seat_horizontal: dict | None = None  # axis -> AccelSeries of the seat's x, y (or None)
 
 
 def read_bag(
@@ -211,11 +223,13 @@ def read_bag(
     seat_topic: str,
     axis: str = "z",
     excitation_topic: str | None = None,
+    horizontal: bool = False,
 ) -> BagData:
     """The two acceleration series and the optional excitation frequency track.
 
     excitation_topic None: the default topic if the bag has it as std_msgs/Float64; '' none;
-    anything else must be in the bag (BagError otherwise)."""
+    anything else must be in the bag (BagError otherwise). `horizontal`: also the seat
+    topic's x and y axes (exposure_axes = xyz)."""
     if floor_topic == seat_topic:
         raise CliError(f"the floor and seat topics are the same ('{floor_topic}')")
     with bag_io.open_bag(path) as bag:
@@ -233,9 +247,12 @@ def read_bag(
         )
         floor, seat = series[floor_topic], series[seat_topic]
         freq = series[topic][1] if topic else None
+        side = None
+        if horizontal:
+            side = {a: bag.read_acceleration(seat_topic, a) for a in exposure.HORIZONTAL}
     if freq is not None and freq.size == 0 and excitation_topic is None:
         topic, freq = "", None  # the default topic is there but empty (random excitation)
-    return BagData(floor, seat, topic or None, freq)
+    return BagData(floor, seat, topic or None, freq, side)
 
 
 def analyse(data: BagData, settings: dict) -> analysis.AnalysisResult:
@@ -252,6 +269,7 @@ def analyse(data: BagData, settings: dict) -> analysis.AnalysisResult:
             data.seat.value,
             settings,
             data.excitation_frequency,
+            {a: (x.stamp_s, x.value) for a, x in (data.seat_horizontal or {}).items()},
         )
     except ValueError as exc:
         raise CliError(str(exc)) from None
@@ -280,7 +298,29 @@ def analyse(data: BagData, settings: dict) -> analysis.AnalysisResult:
 # --------------------------------------------------------------------------- outputs
 
 
-def result_json(res: analysis.AnalysisResult, data: BagData, settings: dict, bag: str) -> dict:
+def condition_of(
+    res: analysis.AnalysisResult, data: BagData, settings: dict, baseline: Baseline
+) -> dict:
+    """The `condition` object of a result against a baseline; the record for identification
+    goes through the analysis' ingestion (a record it refuses is reported, not raised)."""
+    try:
+        rec = crecord.record_of(
+            data.floor.stamp_s, data.floor.value, data.seat.stamp_s, data.seat.value, settings
+        )
+        why = ""
+    except ValueError as exc:
+        rec, why = None, " ".join(str(exc).split())
+    return assess.condition(res, baseline, assess.identify(rec, baseline, settings, why), settings)
+
+
+def result_json(
+    res: analysis.AnalysisResult,
+    data: BagData,
+    settings: dict,
+    bag: str,
+    condition: dict | None = None,
+) -> dict:
+    """The analyze_bag JSON document (with `condition` when one is given)."""
     doc = res.to_json(data.floor.topic, data.seat.topic)
     doc.update(
         {
@@ -292,7 +332,35 @@ def result_json(res: analysis.AnalysisResult, data: BagData, settings: dict, bag
             "settings": dict(settings),
         }
     )
+    if condition is not None:
+        doc["condition"] = condition
     return doc
+
+
+def bag_document(
+    bag: str,
+    settings: dict | None = None,
+    *,
+    floor_topic: str = DEFAULT_FLOOR_TOPIC,
+    seat_topic: str = DEFAULT_SEAT_TOPIC,
+    axis: str = "z",
+    excitation_topic: str | None = None,
+    baseline: str | Baseline | None = None,
+) -> dict:
+    """analyze_bag's JSON document of one bag (what --json writes), for scripts and the
+    fleet: read_bag -> analyse -> result_json, with `exposure` and, given a baseline (path
+    or Baseline), `condition`. CliError/ValueError/BagError/OSError with one line."""
+    s = analysis.check_settings(settings or {})
+    if s["exposure_axes"] == "xyz" and axis != "z":
+        raise CliError("exposure_axes xyz takes the analysed axis as z: use axis z with it")
+    if isinstance(baseline, str | Path):
+        baseline = load_baseline(baseline)
+    data = read_bag(
+        bag, floor_topic, seat_topic, axis, excitation_topic, s["exposure_axes"] == "xyz"
+    )
+    res = analyse(data, s)
+    cond = None if baseline is None else condition_of(res, data, s, baseline)
+    return result_json(res, data, s, bag, cond)
 
 
 def spectrum_csv(res: analysis.AnalysisResult, threshold: float) -> str:
@@ -341,6 +409,29 @@ def summary_text(res: analysis.AnalysisResult, data: BagData, settings: dict, ba
     return "\n".join(lines)
 
 
+def condition_text(cond: dict) -> str:
+    """The summary lines of a `condition` object."""
+
+    def pct(key: str) -> str:
+        v = cond.get(key)
+        return "n/a" if v is None else f"{v:+.1f} %"
+
+    est = cond["estimate"]
+    ident = (
+        ", ".join(f"{k} {est[k]:.4g} ({cond['change_pct'][k]:+.1f} %)" for k in est)
+        if cond["identification"] == "ok"
+        else cond["identification"]
+    )
+    lines = [
+        f"  condition      {cond['status']} against {cond['baseline']['source']}: resonance "
+        f"{pct('resonance_shift_pct')}, damping {pct('damping_change_pct')}, peak TR "
+        f"{pct('peak_change_pct')}",
+        f"  identified     {ident}",
+    ]
+    lines.extend(f"  FINDING        {f}" for f in cond["findings"])
+    return "\n".join(lines)
+
+
 # --------------------------------------------------------------------------- main
 
 
@@ -348,11 +439,22 @@ def run(
     args: argparse.Namespace, outputs: StagedOutputs
 ) -> tuple[analysis.AnalysisResult, BagData, dict]:
     settings = settings_from_args(args)
+    if settings["exposure_axes"] == "xyz" and args.axis != "z":
+        raise CliError("exposure_axes xyz takes the analysed axis as z: use --axis z with it")
+    baseline = load_baseline(args.baseline) if args.baseline else None
     outputs.reserve()
-    data = read_bag(args.bag, args.floor_topic, args.seat_topic, args.axis, args.excitation_topic)
+    data = read_bag(
+        args.bag,
+        args.floor_topic,
+        args.seat_topic,
+        args.axis,
+        args.excitation_topic,
+        horizontal=settings["exposure_axes"] == "xyz",
+    )
     res = analyse(data, settings)
+    cond = None if baseline is None else condition_of(res, data, settings, baseline)
     if "json" in outputs.targets:
-        doc = result_json(res, data, settings, args.bag)
+        doc = result_json(res, data, settings, args.bag, cond)
         outputs.write_text("json", json_text(doc))
     if "csv" in outputs.targets:
         outputs.write_text("csv", spectrum_csv(res, settings["coherence_threshold"]))
@@ -367,7 +469,7 @@ def run(
         )
         outputs.write_with("plot", lambda path: plots.save_png(fig, path))
     outputs.commit()
-    return res, data, settings
+    return res, data, settings, cond
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -375,13 +477,19 @@ def main(argv: list[str] | None = None) -> int:
     targets = {"json": args.json, "plot": args.plot, "csv": args.csv}
     expected = (CliError, ValueError, bag_io.BagError, OSError)
     rc, done = run_staged(
-        PROG, targets, lambda outputs: run(args, outputs), expected, inputs=[args.bag]
+        PROG,
+        targets,
+        lambda outputs: run(args, outputs),
+        expected,
+        inputs=[args.bag, *([args.baseline] if args.baseline else [])],
     )
     if rc:
         return rc
-    res, data, settings = done
+    res, data, settings, cond = done
     if not args.quiet:
         print(summary_text(res, data, settings, args.bag))
+        if cond is not None:
+            print(condition_text(cond))
         written = [str(p) for p in targets.values() if p]
         if written:
             print(f"  written        {', '.join(written)}")

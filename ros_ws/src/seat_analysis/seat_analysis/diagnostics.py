@@ -53,3 +53,41 @@ def result_values(res: AnalysisResult, counters: dict) -> dict:
         # the aligner's continuous pieces, not to be confused with Welch `segments`
         values["aligned_segments" if key == "segments" else key] = x
     return values
+
+
+EXPOSURE_KEYS = (
+    "a8",
+    "a8_axis",
+    "vdv_day",
+    "vdv_measured",
+    "measured_exposure_s",
+    "daily_exposure_h",
+    "time_to_action_h",
+    "time_to_limit_h",
+)
+
+
+def exposure_status(res: AnalysisResult) -> tuple[str, str, dict]:
+    """(OK/WARN/ERROR, message, values) of the daily exposure: WARN at an action value,
+    ERROR at a limit value (Directive 2002/44/EC)."""
+    values = {k: getattr(res, k) for k in EXPOSURE_KEYS}
+    level = res.exposure_status  # NaN before any result, None without a weighted axis
+    if level not in ("OK", "WARN", "ERROR"):
+        return "OK", "waiting for weighted seat data", values
+    text = (
+        f"A(8) {res.a8:.3f} m/s^2 ({res.a8_axis}), daily VDV {res.vdv_day:.2f} m/s^1.75 "
+        f"for {res.daily_exposure_h:g} h"
+    )
+    if level == "OK":
+        return (
+            level,
+            f"{text}: below the action values ({res.time_to_action_h:.3g} h reach one)",
+            values,
+        )
+    what = "limit" if level == "ERROR" else "action"
+    a8_value, vdv_value = getattr(res, f"a8_{what}_mps2"), getattr(res, f"vdv_{what}_mps175")
+    return (
+        level,
+        f"{text}: at or above the exposure {what} value ({a8_value:g} / {vdv_value:g})",
+        values,
+    )

@@ -97,6 +97,29 @@ NODE_SETTINGS: dict[str, SettingSpec] = {
         SettingSpec(
             "diagnostics_period_s", 1.0, "s", "period of the /diagnostics status", 0.1, 60.0
         ),
+        SettingSpec(
+            "baseline",
+            "",
+            "-",
+            "the healthy seat (an analyze_bag JSON or a calibrated seat YAML): condition "
+            "monitoring on the condition topic and /diagnostics (empty = off)",
+        ),
+        SettingSpec(
+            "condition_period_s",
+            60.0,
+            "s",
+            "period of the condition assessment with identification of K1 and C1 (steady time)",
+            5.0,
+            86400.0,
+        ),
+        SettingSpec(
+            "condition_window_s",
+            120.0,
+            "s",
+            "newest aligned record kept for the identification",
+            10.0,
+            3600.0,
+        ),
     )
 }
 

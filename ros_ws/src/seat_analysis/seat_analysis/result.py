@@ -22,7 +22,9 @@ class AnalysisResult:
     the pair metrics ``metrics`` and attributes (``res.seat_value``); NaN before data.
     ``peak_at_band_edge``: "low"/"high" when the largest |H| is the first/last usable bin of
     the search band (the resonance may lie outside it); ``search_band_hz``: the band
-    searched, within the part a sweep has covered so far.
+    searched, within the part a sweep has covered so far. ``weighting``: the weighting of
+    the stream metrics; ``seat_axes``: axis -> {"aw", "vdv", "measured_s"} of the seat's
+    Wd weighted x and y (exposure.HorizontalAxes; empty unless exposure_axes is xyz).
     """
 
     duration_s: float = 0.0
@@ -47,6 +49,8 @@ class AnalysisResult:
     low_coherence_bins: int = 0
     report: list = field(default_factory=list)
     counters: dict = field(default_factory=dict)
+    weighting: str = ""
+    seat_axes: dict = field(default_factory=dict)
 
     def __getattr__(self, name: str):
         """A pair metric by name (NaN until computed)."""

@@ -8,6 +8,7 @@ import numpy as np
 from seat_common.settings import SettingSpec, defaults, merge_settings
 
 from . import metrics, weighting
+from .condition.settings import CONDITION_SETTINGS
 
 _BASE: dict[str, SettingSpec] = {
     s.name: s
@@ -91,6 +92,14 @@ _BASE: dict[str, SettingSpec] = {
             choices=tuple(weighting.WEIGHTINGS),
         ),
         SettingSpec(
+            "exposure_axes",
+            "z",
+            "-",
+            "seat axes of the daily exposure: z (the analysed stream, Wk) or xyz (also the "
+            "seat message's x and y, Wd, k = 1.4)",
+            choices=("z", "xyz"),
+        ),
+        SettingSpec(
             "dc_cutoff_hz",
             0.1,
             "Hz",
@@ -132,16 +141,25 @@ RESTART_ESTIMATOR = {
     "forgetting_time_s",
     "method",
 }
-RESTART_ALL = {"rate_hz", "dc_cutoff_hz", "max_interp_gap_s", "latency_s", "weighting"}
+RESTART_ALL = {
+    "rate_hz",
+    "dc_cutoff_hz",
+    "max_interp_gap_s",
+    "latency_s",
+    "weighting",
+    "exposure_axes",
+}
 
 
 def analysis_settings() -> dict[str, SettingSpec]:
-    """name -> SettingSpec of every analysis setting: the pipeline's and the metrics' own."""
+    """name -> SettingSpec of every analysis setting: the pipeline's, the condition's and the
+    metrics' own."""
+    base = {**_BASE, **CONDITION_SETTINGS}
     extra = metrics.settings()
-    clash = sorted(set(extra) & set(_BASE))
+    clash = sorted(set(extra) & set(base))
     if clash:
         raise ValueError(f"a metric declares analysis setting(s) {', '.join(clash)} again")
-    return {**_BASE, **extra}
+    return {**base, **extra}
 
 
 def default_settings() -> dict:
@@ -179,4 +197,12 @@ def check_settings(values: dict) -> dict:
     ):
         raise ValueError("forgetting_time_s must be at least one segment (1/resolution_hz)")
     parse_frequencies(merged["report_frequencies_hz"])
+    for action, limit in (
+        ("a8_action_mps2", "a8_limit_mps2"),
+        ("vdv_action_mps175", "vdv_limit_mps175"),
+    ):
+        if action in merged and limit in merged and not merged[action] < merged[limit]:
+            raise ValueError(
+                f"{action} ({merged[action]:g}) must be below {limit} ({merged[limit]:g})"
+            )
     return merged

@@ -44,6 +44,8 @@ DEFAULT_BOUNDS: dict[str, tuple[float, float]] = {
 # The cushion damping ratio of a polyurethane foam seat cushion: loss factor 0.2 -> 0.1.
 FOAM_DAMPING_RATIO = 0.1
 REPORTED_DIGITS = 4  # significant digits of fitted parameters
+MIN_RECORD_BINS = 8  # coherent, excited bins a record must give to be fitted
+MAX_RECORD_BINS = 100  # bins of a record's table (neighbours of a Hann window correlate)
 
 
 @dataclass
@@ -52,7 +54,8 @@ class MeasuredTable:
 
     excitation: {"kind": "sine", "amplitude_m": X} (dwell per frequency),
     {"kind": "sweep"/"rms_sweep", ...} (any sweep: linear modes read |H|), or
-    {"kind": "record", "floor": array, "seat": array, "fs": Hz} (from a bag).
+    {"kind": "record", "record": Record, "settings": analysis settings, "method": spectral
+    method} (an aligned record, seat_analysis.condition.record, e.g. from a bag).
     """
 
     frequency_hz: np.ndarray
@@ -92,26 +95,46 @@ def read_table_csv(path: str | Path, excitation: dict | None = None) -> Measured
     return MeasuredTable(f, tr, excitation or {"kind": "sine", "amplitude_m": 0.005}, str(path))
 
 
+def table_from_record(record, settings: dict | None = None, source: str = "") -> MeasuredTable:
+    """A measured table from an aligned record (seat_analysis.condition.record.Record): |H1|
+    of the analysis' estimator at the coherent, excited bins of its search band."""
+    from seat_analysis.condition.record import fit_bins, spectrum_of
+
+    spec = spectrum_of(record, settings=settings)
+    keep = fit_bins(spec, settings)
+    if np.count_nonzero(keep) < MIN_RECORD_BINS:
+        raise ValueError(
+            f"the record excites only {np.count_nonzero(keep)} coherent bins in the search "
+            f"band; fitting needs {MIN_RECORD_BINS} (a broadband or swept input)"
+        )
+    idx = np.flatnonzero(keep)
+    idx = idx[:: -(-idx.size // MAX_RECORD_BINS)]  # at most MAX_RECORD_BINS, evenly thinned
+    excitation = {"kind": "record", "record": record, "settings": settings, "method": spec.method}
+    return MeasuredTable(spec.frequency_hz[idx], spec.magnitude[idx], excitation, source)
+
+
 def table_from_records(
-    floor: np.ndarray, seat: np.ndarray, fs: float, frequencies_hz=None, source: str = ""
+    floor: np.ndarray, seat: np.ndarray, fs: float, settings: dict | None = None, source: str = ""
 ) -> MeasuredTable:
-    """A measured table from floor and seat acceleration records (gravity/DC removed)."""
-    curve = rig.spectral_ratio(floor, seat, fs, resolution_hz=0.1)
-    if frequencies_hz is None:
-        frequencies_hz = np.geomspace(0.7, min(20.0, 0.4 * fs), 30)
-    f = np.asarray(frequencies_hz, float)
-    tr = np.interp(f, curve.frequency_hz, curve.magnitude)
-    return MeasuredTable(
-        f,
-        tr,
-        {
-            "kind": "record",
-            "floor": np.asarray(floor, float),
-            "seat": np.asarray(seat, float),
-            "fs": fs,
-        },
-        source,
-    )
+    """A measured table from uniform floor and seat records at fs (one continuous piece,
+    means removed)."""
+    from seat_analysis.condition.record import Record
+
+    floor = np.asarray(floor, float)
+    seat = np.asarray(seat, float)
+    if floor.shape != seat.shape or floor.ndim != 1:
+        raise ValueError("floor and seat records must be 1-D of one length")
+    rec = Record(float(fs), floor - floor.mean(), seat - seat.mean(), np.array([0]), {})
+    return table_from_record(rec, settings, source)
+
+
+def simulate_record(params: SeatParams, record, friction: str | None = None) -> np.ndarray:
+    """The model's seat acceleration for a record's floor, each continuous piece from rest."""
+    seat = np.zeros_like(record.floor)
+    for piece in record.pieces():
+        res = model.simulate(params, record.floor[piece], record.fs, friction)
+        seat[piece] = res.cushion_acceleration
+    return seat
 
 
 def model_transmissibility(
@@ -133,11 +156,12 @@ def model_transmissibility(
             return linearisation.sine_response(p, table.frequency_hz, amp).transmissibility
         return rig.sine_dwell_transmissibility(params, table.frequency_hz, amp, friction=mode)
     if kind == "record":
-        fs = table.excitation["fs"]
-        floor = table.excitation["floor"]
-        res = model.simulate(params, floor, fs, mode)
-        curve = rig.spectral_ratio(floor, res.cushion_acceleration, fs, resolution_hz=0.1)
-        return np.interp(table.frequency_hz, curve.frequency_hz, curve.magnitude)
+        from seat_analysis.condition.record import spectrum_of
+
+        ex = table.excitation
+        seat = simulate_record(params, ex["record"], mode)
+        spec = spectrum_of(ex["record"], seat, ex["settings"], ex["method"])
+        return np.interp(table.frequency_hz, spec.frequency_hz, spec.magnitude)
     if kind in ("sweep", "rms_sweep"):
         ex = table.excitation
         curve, _, _ = rig.sweep_transmissibility(
@@ -250,6 +274,11 @@ class _Fit:
                 best = sol
         return best
 
+    def to_t(self, p: SeatParams) -> np.ndarray:
+        """The free parameters of a seat in the fit's coordinates."""
+        v = np.array([getattr(p, n) for n in self.free], float)
+        return np.where(self.logs, np.log(np.maximum(v, 1e-300)), v)
+
     def latin_starts(self, n: int, seed: int) -> np.ndarray:
         sampler = scipy.stats.qmc.LatinHypercube(d=len(self.free), seed=seed)
         return scipy.stats.qmc.scale(sampler.random(n), self.tlo, self.thi)
@@ -273,15 +302,22 @@ def fit_table(
     starts: int = 24,
     seed: int = 0,
     cushion_damping_ratio: float | None = None,
+    from_base: bool = False,
 ) -> CalibrationResult:
     """Fit `free` parameters of `base` to the table (relative TR error, least squares).
 
     cushion_damping_ratio: C2 follows K2 (and m2) at this damping ratio instead of being
-    fixed or fitted (a foam's loss factor, not a free parameter).
+    fixed or fitted (a foam's loss factor, not a free parameter). from_base: start from
+    `base`'s own values too (before the `starts` Latin-hypercube starts).
     """
     mode = friction or base.friction
     problem = _Fit(table, base, free, bounds, mode, cushion_damping_ratio)
-    best = problem.solve(problem.latin_starts(starts, seed))
+    starts_t = problem.latin_starts(starts, seed) if starts else np.empty((0, len(free)))
+    if from_base:
+        starts_t = np.vstack([problem.to_t(base)[None, :], starts_t])
+    if not len(starts_t):
+        raise ValueError("no start: give starts >= 1 or from_base")
+    best = problem.solve(starts_t)
     # 4 significant digits (no false precision: a table of 10 points fixes the optimum to
     # about 1e-4, and different starts agree there); the table is recomputed with them
     p = problem.params(best.x, digits=REPORTED_DIGITS)
@@ -313,8 +349,7 @@ def leave_one_out(
     n = len(t.frequency_hz)
     base = result.params
     problem = _Fit(t, base, result.free, bounds, result.friction, result.cushion_damping_ratio)
-    t_full = np.array([getattr(base, k) for k in result.free], float)
-    t_full = np.where(problem.logs, np.log(np.maximum(t_full, 1e-300)), t_full)
+    t_full = problem.to_t(base)
     starts_t = np.vstack([t_full[None, :], problem.latin_starts(starts, seed)])
     predicted, seats = np.empty(n), []
     for k in range(n):

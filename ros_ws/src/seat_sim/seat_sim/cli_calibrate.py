@@ -160,26 +160,29 @@ def _bounds(args) -> dict:
 
 def _load_table(args) -> calibration.MeasuredTable:
     if args.bag:
-        from seat_common import bag as bag_io
-
-        try:
-            series = bag_io.read_series(args.bag, (args.floor_topic, args.seat_topic))
-            floor, seat = series[args.floor_topic], series[args.seat_topic]
-        except bag_io.BagError as exc:
-            raise CliError(str(exc)) from None
-        n = min(len(floor.value), len(seat.value))
-        if n < 100:
-            raise CliError(f"bag {args.bag} holds too few samples ({n}) to estimate TR")
-        dt = np.diff(floor.stamp_s[:n])
-        fs = 1.0 / float(np.median(dt))
-        return calibration.table_from_records(
-            floor.value[:n] - np.mean(floor.value[:n]),
-            seat.value[:n] - np.mean(seat.value[:n]),
-            fs,
-            source=str(args.bag),
-        )
+        return _bag_table(args.bag, args.floor_topic, args.seat_topic)
     path = Path(args.table)
     return calibration.read_table_csv(path, _excitation(args, path))
+
+
+def _bag_table(bag: str, floor_topic: str, seat_topic: str) -> calibration.MeasuredTable:
+    """The bag's record through seat_analysis's ingestion (stamp alignment, resampling,
+    rejection) and its transmissibility estimator (condition.record)."""
+    from seat_analysis.condition.record import record_of
+    from seat_common import bag as bag_io
+
+    if floor_topic == seat_topic:
+        raise CliError(f"the floor and seat topics are the same ('{floor_topic}')")
+    try:
+        series = bag_io.read_series(bag, (floor_topic, seat_topic))
+    except bag_io.BagError as exc:
+        raise CliError(str(exc)) from None
+    floor, seat = series[floor_topic], series[seat_topic]
+    try:
+        record = record_of(floor.stamp_s, floor.value, seat.stamp_s, seat.value)
+        return calibration.table_from_record(record, source=str(bag))
+    except ValueError as exc:
+        raise CliError(f"bag {bag}: {' '.join(str(exc).split())}") from None
 
 
 def write_report(path: Path, result: calibration.CalibrationResult, compare: dict) -> None:

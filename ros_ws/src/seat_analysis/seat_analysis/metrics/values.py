@@ -87,7 +87,7 @@ def summary_lines(result) -> list[str]:
     for m, stream, value in _entries(result):
         label = f"{m.label or m.name}{' ' + stream if stream else ''}"
         unit = "" if m.unit in ("1", "-", "") else f" {m.unit}"
-        if isinstance(value, float) and not math.isfinite(value):
+        if value is None or (isinstance(value, float) and not math.isfinite(value)):
             text = "n/a"
         elif isinstance(value, float):
             text = f"{value:{m.fmt}}{unit}"
