@@ -318,7 +318,8 @@ def run(args, outputs: StagedOutputs) -> dict:
             else ""
         )
     )
-    outputs.write_with("output", lambda p: save_params_yaml(p, result.params, header=header))
+    if args.output:
+        outputs.write_with("output", lambda p: save_params_yaml(p, result.params, header=header))
     if args.report:
         outputs.write_with("report", lambda p: write_report(p, result, compare))
     if args.plot:
