@@ -54,6 +54,7 @@ from seat_common.topics import (
 from .analysis import AnalysisResult, SeatAnalysis, analysis_settings, check_settings
 from .condition import assess
 from .condition.baseline import Baseline, load_baseline
+from .condition.record import not_ready
 from .diagnostics import exposure_status, fmt, result_values
 from .ingest import STREAMS
 from .node_settings import NODE_SETTINGS, check_node_settings
@@ -113,6 +114,7 @@ class AnalyzerNode(Node):
         self._analysis = self._new_analysis(settings)
         self._condition: dict | None = None  # the last assessment (condition JSON)
         self._condition_job: Future | None = None
+        self._condition_wait = ""  # why the record cannot be assessed yet
         self._condition_pool = ThreadPoolExecutor(1, thread_name_prefix="condition")
         self._subs: dict = {}
         self._excitation_sub = None
@@ -576,9 +578,10 @@ class AnalyzerNode(Node):
         if self._baseline is None or self._condition_job is not None:
             return
         record = self._analysis.record()
-        if record is None:
-            return
         settings = dict(self._analysis.settings)
+        self._condition_wait = "no aligned data" if record is None else not_ready(record, settings)
+        if self._condition_wait:
+            return
         self._condition_job = self._condition_pool.submit(
             _assess, self._current_result(), record, self._baseline, settings
         )
@@ -597,7 +600,8 @@ class AnalyzerNode(Node):
         c = self._condition
         if c is None:
             period = self._values_now["condition_period_s"]
-            return "OK", f"waiting for the first assessment (every {period:g} s)", {}
+            why = f": {self._condition_wait}" if self._condition_wait else ""
+            return "OK", f"waiting for the first assessment (every {period:g} s){why}", {}
         values = {
             "baseline": c["baseline"]["source"],
             "identification": c["identification"],

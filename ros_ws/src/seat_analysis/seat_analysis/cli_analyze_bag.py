@@ -2,6 +2,7 @@
 
     analyze_bag BAG_DIR [--floor-topic T] [--seat-topic T] [--json FILE] [--plot PNG]
                 [--csv FILE] [--resolution HZ] [--band LO HI] [-p NAME=VALUE ...]
+                [--baseline REF.json|SEAT.yaml]
 
 Reads the floor and seat accelerations (sensor_msgs/Imu ``linear_acceleration`` or
 geometry_msgs/AccelStamped ``accel.linear``, one axis, header stamps, as recorded incl. gravity)
@@ -14,7 +15,10 @@ of ``method=auto``.
 
 Analysis settings are ``analysis.analysis_settings()`` (the analyzer node's parameters): the
 flags below set the common ones, ``-p NAME=VALUE`` any of them; a flag and -p must not
-contradict each other. Every metric of the metric registry reaches the JSON and the summary.
+contradict each other. Every metric of the metric registry reaches the JSON and the summary
+(the daily exposure among them: the `exposure` object). ``--baseline`` adds the `condition`
+object (condition.assess: shifts against the baseline, identified K1 and C1, findings).
+``bag_document`` is the per-bag entry point for scripts and the fleet.
 
 Outputs: a human summary on stdout (unless --quiet), and on request the JSON of INTERFACES.md
 (plus extras: coherence_at_peak, low_coherence_bins, method, excitation, segments, report,

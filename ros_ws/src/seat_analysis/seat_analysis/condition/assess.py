@@ -9,7 +9,7 @@ from seat_common.jsonable import finite_or_none
 
 from . import plugins
 from .baseline import IDENTIFIED, RESPONSE_KEYS, Baseline
-from .record import MIN_SEGMENTS, Record, response_of, spectrum_of
+from .record import Record, not_ready, response_of, spectrum_of
 
 # response key -> (JSON key of its change, limit setting, finding)
 CHANGES = {
@@ -50,12 +50,9 @@ def identify(record: Record | None, baseline: Baseline, settings: dict, why: str
             "error": "identification not available: the baseline names no seat model (make it "
             "with analyze_bag HEALTHY_BAG --baseline SEAT.yaml, or give the seat YAML)"
         }
-    need = MIN_SEGMENTS / settings["resolution_hz"]
-    if record.duration_s < need:
-        return {
-            "error": f"identification not available yet: {record.duration_s:.3g} s of aligned "
-            f"data, {need:g} s needed ({MIN_SEGMENTS} spectral segments)"
-        }
+    why = not_ready(record, settings)
+    if why:
+        return {"error": f"identification not available yet: {why}"}
     identifier, why = plugins.load(settings.get("identifier", ""))
     if identifier is None:
         return {"error": why}

@@ -73,6 +73,20 @@ def record_of(
     return Record(float(fs), floor, seat, starts, counters)
 
 
+def not_ready(record: Record, settings: dict) -> str:
+    """Why the record cannot be fitted yet ("" when it can): it needs MIN_SEGMENTS spectral
+    segments of data, one of them continuous."""
+    segment = 1.0 / settings["resolution_hz"]
+    longest = max((p.stop - p.start for p in record.pieces()), default=0) / record.fs
+    if record.duration_s < MIN_SEGMENTS * segment or longest < segment:
+        return (
+            f"{record.duration_s:.3g} s of aligned data, the longest continuous piece "
+            f"{longest:.3g} s ({len(record.pieces())} pieces); {MIN_SEGMENTS * segment:g} s "
+            f"with one continuous piece of {segment:g} s are needed"
+        )
+    return ""
+
+
 def spectrum_of(
     record: Record, seat=None, settings: dict | None = None, method: str | None = None
 ) -> spectral.Spectrum:
