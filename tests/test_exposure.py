@@ -134,3 +134,59 @@ def test_no_exposure_without_a_wk_weighted_vertical():
 def test_bad_exposure_settings_are_refused(settings, reason):
     with pytest.raises(ValueError, match=reason):
         analysis.check_settings(settings)
+
+
+@pytest.mark.parametrize(
+    ("aw", "level", "words"),
+    [
+        (0.3, "OK", "below the action values"),
+        (0.6, "WARN", "at or above the exposure action value (0.5 / 9.1)"),
+        (1.3, "ERROR", "at or above the exposure limit value (1.15 / 21)"),
+    ],
+)
+def test_the_analyzer_exposure_status(aw, level, words):
+    """The node's second diagnostics status: WARN at the action value, ERROR at the limit."""
+    from seat_analysis.diagnostics import exposure_status
+
+    got, message, values = exposure_status(sine_result(aw))
+    assert got == level and words in message, message
+    assert values["a8"] == pytest.approx(aw, rel=0.01) and values["a8_axis"] == "z"
+    assert exposure_status(analysis.AnalysisResult())[0] == "OK"  # before any data
+
+
+@pytest.mark.ros
+def test_analyze_bag_reads_the_seat_x_and_y_with_exposure_axes_xyz(tmp_path):
+    """A bag whose seat y carries the larger (k-weighted) vibration: A(8) is y's."""
+    import json
+
+    from seat_analysis import cli_analyze_bag
+    from seat_common.bag import BagWriter
+
+    n = int(T_S * FS)
+    t = np.arange(n) / FS
+    stamps = 1_700_000_000 * 10**9 + np.arange(n, dtype=np.int64) * 10**7
+    floor = np.random.default_rng(2).normal(0.0, 1.0, n)
+    z = 0.4 * math.sqrt(2) / float(weighting.weighting_factor("Wk", 4.0))
+    y = 0.5 * math.sqrt(2) / float(weighting.weighting_factor("Wd", 1.0))
+    seat_xy = np.column_stack([0.0 * t, y * np.sin(2 * np.pi * t)])
+    with BagWriter(tmp_path / "bag") as bag:
+        bag.write_imu_series("/seat/floor/imu", stamps, floor, "floor")
+        bag.write_imu_series(
+            "/seat/cushion/imu", stamps, z * np.sin(8 * np.pi * t), "seat", seat_xy
+        )
+    out = tmp_path / "a.json"
+    args = [str(tmp_path / "bag"), "--json", str(out), "--quiet", "-p", "exposure_axes=xyz"]
+    assert cli_analyze_bag.main(args) == 0
+    doc = json.loads(out.read_text())["exposure"]
+    assert doc["a8_axis"] == "y"
+    assert doc["a8_mps2"] == pytest.approx(1.4 * 0.5, rel=0.01)
+    assert doc["axes"]["y"]["aw"] == pytest.approx(0.5, rel=0.01)
+    assert doc["axes"]["x"]["aw"] == pytest.approx(0.0, abs=1e-9)
+    # the default reads z only
+    assert cli_analyze_bag.main(args[:-2]) == 0
+    doc = json.loads(out.read_text())["exposure"]
+    assert doc["a8_axis"] == "z" and doc["a8_mps2"] == pytest.approx(0.4, rel=0.01)
+    refused = tmp_path / "b.json"
+    bad = [str(tmp_path / "bag"), "--json", str(refused), "-p", "exposure_axes=xyz"]
+    assert cli_analyze_bag.main([*bad, "--axis", "x"]) == 1
+    assert not refused.exists()
