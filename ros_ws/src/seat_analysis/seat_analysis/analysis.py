@@ -261,6 +261,7 @@ class SeatAnalysis:
         res.floor = metrics.stream_values("floor", self._streams.metrics["floor"], s)
         res.seat = metrics.stream_values("seat", self._streams.metrics["seat"], s)
         res.weighting = s["weighting"]
+        res.seat_measured_s = self._streams.metrics["seat"].duration_s
         if self._horizontal is not None:
             res.seat_axes = dict(self._horizontal.values())
         if self._estimator.samples >= self._estimator.nperseg:

@@ -53,7 +53,7 @@ def axis_values(result) -> dict[str, dict]:
         out["z"] = {
             "aw": result.seat.aw,
             "vdv": result.seat.vdv,
-            "measured_s": result.seat.measured_s,
+            "measured_s": result.seat_measured_s,
         }
     for axis, v in result.seat_axes.items():
         k = AXIS_FACTORS[axis]

@@ -23,7 +23,8 @@ class AnalysisResult:
     ``peak_at_band_edge``: "low"/"high" when the largest |H| is the first/last usable bin of
     the search band (the resonance may lie outside it); ``search_band_hz``: the band
     searched, within the part a sweep has covered so far. ``weighting``: the weighting of
-    the stream metrics; ``seat_axes``: axis -> {"aw", "vdv", "measured_s"} of the seat's
+    the stream metrics; ``seat_measured_s``: the weighted seat record's duration (samples /
+    fs, gaps excluded); ``seat_axes``: axis -> {"aw", "vdv", "measured_s"} of the seat's
     Wd weighted x and y (exposure.HorizontalAxes; empty unless exposure_axes is xyz).
     """
 
@@ -50,6 +51,7 @@ class AnalysisResult:
     report: list = field(default_factory=list)
     counters: dict = field(default_factory=dict)
     weighting: str = ""
+    seat_measured_s: float = 0.0
     seat_axes: dict = field(default_factory=dict)
 
     def __getattr__(self, name: str):

@@ -46,15 +46,3 @@ def mtvv(weighted, settings) -> float:
 )
 def crest_factor(weighted, settings) -> float:
     return weighted.crest_factor
-
-
-@metric(
-    "measured_s",
-    "s",
-    "duration of the weighted record (samples / fs; gaps excluded)",
-    "both",
-    label="weighted",
-    fmt=".6g",
-)
-def measured_s(weighted, settings) -> float:
-    return weighted.duration_s
