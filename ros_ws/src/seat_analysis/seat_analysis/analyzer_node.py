@@ -165,6 +165,8 @@ class AnalyzerNode(Node):
         settings = check_settings({k: values[k] for k in self._analysis_specs})
         node_values = {k: values[k] for k in NODE_SETTINGS}
         check_node_settings(node_values)
+        if settings["exposure_axes"] == "xyz" and node_values["axis"] != "z":
+            raise ValueError("exposure_axes xyz takes the analysed axis as z: set axis z with it")
         self._load_baseline(node_values["baseline"])
         for name in ("floor_topic", "seat_topic", "excitation_topic"):
             if node_values[name]:
