@@ -24,6 +24,10 @@ class AnalysisResult:
     the search band (the resonance may lie outside it); ``search_band_hz``: the band
     searched, within the part a sweep has covered so far. ``status``, ``status_message``,
     ``warnings``: SeatAnalysis.assess of the result (analyze_records fills them).
+    ``weighting``: the weighting of the stream metrics; ``seat_measured_s``: the weighted seat
+    record's duration (samples / fs, gaps excluded); ``seat_axes``: axis -> {"aw", "vdv",
+    "measured_s"} of the seat's Wd weighted x and y (exposure.HorizontalAxes; empty unless
+    exposure_axes is xyz).
     """
 
     duration_s: float = 0.0
@@ -51,6 +55,9 @@ class AnalysisResult:
     status: str = ""  # OK/WARN/ERROR as the analyzer's diagnostics ("" if not assessed)
     status_message: str = ""
     warnings: list = field(default_factory=list)  # what makes the result doubtful
+    weighting: str = ""
+    seat_measured_s: float = 0.0
+    seat_axes: dict = field(default_factory=dict)
 
     def __getattr__(self, name: str):
         """A pair metric by name (NaN until computed)."""
