@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 import pytest
+from scipy.integrate import trapezoid
 
 from seat_analysis.comfort import metrics_of_record
 from seat_optimizer.problems import PROBLEMS, build_problem
@@ -155,8 +156,8 @@ def test_em_input_psd_is_the_records_spectrum():
     est, exact = floor_psd_of_record(fl.record, fl.fs, f, 20.0), fl.psd(f)
     for lo, hi in ((1.0, 2.0), (2.0, 4.0), (4.0, 8.0)):
         band = (f >= lo) & (f <= hi)
-        assert np.trapezoid(est[band], f[band]) == pytest.approx(
-            np.trapezoid(exact[band], f[band]), rel=0.1
+        assert trapezoid(est[band], f[band]) == pytest.approx(
+            trapezoid(exact[band], f[band]), rel=0.1
         )
     assert fl.rms_mps2 == pytest.approx(fl.source["spectrum_band_rms_mps2"], rel=0.1)
 

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.optimize
 import scipy.special
+from scipy.integrate import trapezoid
 
 from . import model
 from .params import SeatParams
@@ -180,11 +181,11 @@ class RandomResponse:
     bristle_stiffness: float  # spring of the linearised slider k0 C_e [N/m]
 
     def _integral(self, h) -> float:
-        return float(np.trapezoid(np.abs(h) ** 2 * self.floor_psd, self.frequency_hz))
+        return float(trapezoid(np.abs(h) ** 2 * self.floor_psd, self.frequency_hz))
 
     @property
     def floor_rms_mps2(self) -> float:
-        return math.sqrt(float(np.trapezoid(self.floor_psd, self.frequency_hz)))
+        return math.sqrt(float(trapezoid(self.floor_psd, self.frequency_hz)))
 
     @property
     def cushion_rms_mps2(self) -> float:
@@ -203,8 +204,8 @@ class RandomResponse:
         frequency weighting's magnitude |W(f)| on this grid (e.g. Wk from seat_analysis)."""
         w2 = np.abs(np.asarray(weighting, dtype=float)) ** 2
         g = self.floor_psd * w2
-        num = np.trapezoid(np.abs(self.cushion) ** 2 * g, self.frequency_hz)
-        return math.sqrt(float(num / np.trapezoid(g, self.frequency_hz)))
+        num = trapezoid(np.abs(self.cushion) ** 2 * g, self.frequency_hz)
+        return math.sqrt(float(num / trapezoid(g, self.frequency_hz)))
 
     def travel_crossing_rate_hz(self) -> float:
         """Zero up-crossings per second of the suspension travel (Rice)."""
@@ -261,8 +262,8 @@ def random_response(p: SeatParams, frequency_hz, psd) -> RandomResponse:
         def moments(log_a, ce):
             a = math.exp(log_a)
             v2 = np.abs(response(k0 * ce, k0 * ce / a)[2] * s) ** 2 * g
-            sigma_v = math.sqrt(max(float(np.trapezoid(v2, f)), 1e-300))
-            evz = ce * float(np.trapezoid(v2 * a / (w2 + a * a), f))
+            sigma_v = math.sqrt(max(float(trapezoid(v2, f)), 1e-300))
+            evz = ce * float(trapezoid(v2 * a / (w2 + a * a), f))
             return sigma_v, evz
 
         def equations(x):
@@ -274,7 +275,7 @@ def random_response(p: SeatParams, frequency_hz, psd) -> RandomResponse:
 
         # start from the frictionless response's velocity (sliding) and C_e = 1/2
         v0 = np.abs(response(0.0, math.inf)[2] * s) ** 2 * g
-        x0 = [math.log(_SQRT_2_PI * math.sqrt(float(np.trapezoid(v0, f))) / zmax + 1e-9), 0.5]
+        x0 = [math.log(_SQRT_2_PI * math.sqrt(float(trapezoid(v0, f))) / zmax + 1e-9), 0.5]
         sol = scipy.optimize.root(equations, x0, method="hybr", options={"xtol": 1e-10})
         x = sol.x
         if not sol.success or not 0.0 < x[1] <= 1.0:
