@@ -41,7 +41,13 @@ ROS = {
     "launch",
     "launch_ros",
 }
-DOCUMENTED = {"torch", "pymoo"}  # installed with pip: docs/ros_install.md
+DOCUMENTED = {
+    "torch",
+    "pymoo",
+    "distributed",
+    "pyarrow",
+    "isal",
+}  # pip: docs/ros_install.md
 
 
 def imports(pkg: str) -> set[str]:

@@ -149,7 +149,9 @@ def test_ensemble_spread_is_the_predictive_sd(paper_samples):
         one.predict(Xq, return_std=True)
     # NSGA-II then ranks on the predictions themselves
     out: dict = {}
-    SurrogateProblem(pl.build_problem(pl.OptimizerConfig()), one, 1.0)._evaluate(Xq, out)
+    SurrogateProblem(
+        pl.build_problem(pl.OptimizerConfig.from_mapping({"problem": "paper"})), one, 1.0
+    )._evaluate(Xq, out)
     np.testing.assert_allclose(out["F"], one.predict(Xq))
 
 
