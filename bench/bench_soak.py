@@ -42,7 +42,7 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 TOPICS = {"floor": "/seat/floor/imu", "seat": "/seat/cushion/imu"}
-STATUSES = {"seat_sim: simulator": "simulator", "seat_analysis: analyzer": "analyzer"}
+STATUSES = {"/seat/simulator: simulator": "simulator", "/seat/analyzer: analyzer": "analyzer"}
 
 
 class Listener(BackgroundNode):

@@ -405,7 +405,7 @@ class _DiagProbe:
 
     def _on(self, msg):
         for s in msg.status:
-            if s.name == "seat_analysis: analyzer" and s.hardware_id == f"{self.ns}/analyzer":
+            if s.name == f"{self.ns}/analyzer: analyzer":
                 with self.lock:
                     self.seen.append((int.from_bytes(s.level, "little"), s.message))
 
