@@ -37,8 +37,9 @@ pytestmark = pytest.mark.ros
 
 BIN = Path(__file__).resolve().parents[1] / ".venv" / "bin"
 NS = "/seat"
-STATUS = "seat_optimizer: optimizer"
+STATUS = f"{NS}/optimizer: optimizer"  # "<fully qualified node name>: optimizer"
 SMALL = {
+    "problem": "paper",
     "samples": 12,
     "ga_population": 10,
     "ga_generations": 5,
@@ -54,6 +55,7 @@ SMALL = {
 }
 # the paper's sizes, with GA and BP long enough that a run cannot end before the cancel
 LONG = {
+    "problem": "paper",
     "samples": 30,
     "ga_population": 50,
     "ga_generations": 2000,

@@ -22,6 +22,7 @@ from seat_optimizer.surrogates import SURROGATES, Surrogate
 pytestmark = pytest.mark.unit
 
 SMALL = {
+    "problem": "paper",
     "samples": 20,
     "accuracy_seeds": 2,
     "cv_folds": 4,
@@ -81,7 +82,7 @@ class SagLimitedProblem(PaperProblem):
     name: ClassVar[str] = "sag_limited"
     summary: ClassVar[str] = "the paper's objectives with a cushion sag limit"
     settings: ClassVar[tuple[SettingSpec, ...]] = (
-        SettingSpec("sag_limit_mm", 25.0, "mm", "largest static cushion sag", 1.0, 200.0),
+        SettingSpec("sag_cap_mm", 25.0, "mm", "largest static cushion sag", 1.0, 200.0),
     )
     limit_mm: float = 25.0
 
@@ -92,7 +93,7 @@ class SagLimitedProblem(PaperProblem):
     @classmethod
     def from_settings(cls, s):
         paper = PaperProblem.from_settings(s)
-        return cls(paper.model, paper.space, s["sag_limit_mm"])
+        return cls(paper.model, paper.space, s["sag_cap_mm"])
 
     def sag_mm(self, X) -> np.ndarray:
         return self.model.base.load_mass * STANDARD_GRAVITY / np.atleast_2d(X)[:, 2]
@@ -162,7 +163,7 @@ def test_the_pipeline_runs_a_third_surrogate(quadratic):
 
 
 def test_a_second_problem_with_a_constraint(sag_limited):
-    assert OPTIMIZER_SETTINGS["problem"].choices == ("paper", "sag_limited")
+    assert OPTIMIZER_SETTINGS["problem"].choices == ("comfort", "paper", "sag_limited")
     cfg = pl.OptimizerConfig.from_mapping(
         {**SMALL, "problem": "sag_limited", "surrogate": "gp", "gp_restarts": 0, "seed": 1}
     )

@@ -27,6 +27,7 @@ from seat_sim.params import SeatParams
 pytestmark = pytest.mark.unit
 
 SMALL = {
+    "problem": "paper",
     "samples": 12,
     "ga_population": 10,
     "ga_generations": 5,
@@ -130,9 +131,15 @@ def test_search_proposes_the_surrogates_front():
     p = st.search(ctx, model, 0)
     assert np.all(ctx.problem.space.contains(p.X))
     assert np.all(np.diff(p.F[:, 0]) >= 0)  # sorted by TR
-    np.testing.assert_allclose(p.F, model.predict(p.X), rtol=1e-9)
+    # NSGA-II ranked the pessimistic side (prediction + 1 sd); P holds the predictions
+    mu, sd = model.predict(p.X, return_std=True)
+    np.testing.assert_allclose(p.F, model.predict_shifted(p.X, 1.0), rtol=1e-9)
+    np.testing.assert_allclose(p.F, mu * np.exp(sd), rtol=1e-9)  # GP of log TR, log f
+    np.testing.assert_allclose(p.P, mu, rtol=1e-12)
+    np.testing.assert_allclose(p.SD, sd, rtol=1e-12)
     assert len(non_dominated(p.F)) == len(p.F)
-    assert p.P is p.F  # no constraints: the outputs are the objectives
+    plain = st.search(make_ctx(surrogate="gp", gp_restarts=0, surrogate_sd_penalty=0.0), model, 0)
+    np.testing.assert_allclose(plain.F, model.predict(plain.X), rtol=1e-9)
     np.testing.assert_array_equal(st.search(ctx, model, 0).X, p.X)  # the run's seed
     assert not np.array_equal(st.search(ctx, model, 1).X, p.X)
 
@@ -159,7 +166,7 @@ def test_infill_adds_simulated_proposals_with_the_proposing_models_predictions()
 
 
 def test_dedupe_drops_designs_already_simulated():
-    space = build_problem(pl.OptimizerConfig()).space
+    space = build_problem(pl.OptimizerConfig.preset("paper")).space
     old = np.array([[30.0, 5.0, 20.0, 1.0]])
     new = np.array([[30.0, 5.0, 20.0, 1.0], [40.0, 5.0, 20.0, 1.0], [40.0, 5.0, 20.0, 1.0]])
     assert list(dedupe(new, old, space)) == [1]

@@ -25,9 +25,10 @@ _SEAT = (
         "friction",
         "equivalent",
         "-",
-        "friction model of the true model: none, equivalent "
+        "paper problem: friction model of the true model: none, equivalent "
         "(paper's linear friction damping), coulomb (nonlinear; objectives from a simulated "
-        "rig sweep read by the seat_analysis estimator)",
+        "rig sweep read by the seat_analysis estimator); the comfort problem always runs "
+        "the friction model (coulomb)",
         choices=FRICTION_MODES,
     ),
     SettingSpec(
@@ -172,12 +173,24 @@ _PIPELINE = (
         "(PM(prob=1, prob_var=p)) or individual (pymoo's PM(prob=p))",
         choices=("variable", "individual"),
     ),
+    SettingSpec(
+        "surrogate_sd_penalty",
+        1.0,
+        "sd",
+        "NSGA-II on a surrogate with a predictive sd (GA-BP ensemble, GP) minimises each "
+        "objective at the prediction plus this many sds, and meets each limit on that "
+        "pessimistic side (0: on the predictions)",
+        0.0,
+        10.0,
+    ),
     # ---- decision
     SettingSpec(
         "decision",
-        "knee",
+        "auto",
         "-",
-        "rule picking one design from the front",
+        "rule picking one design from the front: knee, asf, improve (the lowest first "
+        "objective among the designs no worse than the base seat in the other), auto (the "
+        "problem's own: knee for paper, improve for comfort)",
         choices=DECISION_RULES,
     ),
     SettingSpec(
@@ -270,6 +283,8 @@ _PIPELINE = (
     ),
 )
 
+DEFAULT_PROBLEM = "comfort"  # the paper's problem is the preset `paper`
+
 # refusal limits of the combined sizes (each setting's own range is in the table)
 MAX_SURROGATE_EVALS = 1e7  # NSGA-II: population x generations per run
 MAX_REFERENCE_EVALS = 1e8  # reference NSGA-II on the exact model
@@ -288,7 +303,7 @@ def _choice(what: str, registry, default: str) -> SettingSpec:
 
 
 def _build_table() -> dict[str, SettingSpec]:
-    specs = [_choice("problem", PROBLEMS, "paper"), *_SEAT]
+    specs = [_choice("problem", PROBLEMS, DEFAULT_PROBLEM), *_SEAT]
     for cls in PROBLEMS.classes():
         specs += cls.settings
     specs += [*_RUN, _choice("surrogate", SURROGATES, "gabp")]

@@ -1,6 +1,17 @@
 """One MCAP storage file, written and read with the ``mcap`` library.
 
-More: docs/modules.md (`seat_common.bag.storage_mcap`).
+Writing: mcap's ``Writer`` (ros2 profile, ``ros2msg`` schemas, ``cdr`` channels carrying
+rosbag2's ``offered_qos_profiles``, chunk CRCs, zstd or no chunk compression) on an
+unbuffered sink, so every finished chunk is with the OS at once (a killed writer loses only
+its open chunk) and the writer knows how many messages are on disk. The bag information
+goes into a ``rosbag2`` metadata record when the file is opened (custom data, distro) and
+again when it is closed (everything), as rosbag2 does.
+
+Reading: mcap's ``SeekingReader`` with CRC validation for the summary and for messages in
+log-time order; :meth:`McapFileReader.chunks` hands whole chunks (decompressed by
+mcap, CRC-checked as mcap checks them, with ISA-L's crc32: the same CRC-32, a few times
+faster than zlib's) to the bulk decoders. A CRC of 0 means "not computed" (MCAP spec):
+such chunks (rosbags, older writers) are read unchecked.
 """
 
 from __future__ import annotations
@@ -243,9 +254,10 @@ class McapFileReader:
         the chunk) of every chunk in file order; with ``channels``, only chunks that may
         hold one of them.
         """
+        from isal.isal_zlib import crc32
         from mcap.data_stream import ReadDataStream
         from mcap.records import Chunk
-        from mcap.stream_reader import get_chunk_data_stream
+        from mcap.stream_reader import CRCValidationError, get_chunk_data_stream
 
         wanted = None if channels is None else set(channels)
         for index in self.chunk_indexes:
@@ -255,10 +267,18 @@ class McapFileReader:
             try:
                 self._fh.seek(index.chunk_start_offset + 9)  # past opcode and length
                 chunk = Chunk.read(ReadDataStream(self._fh))
-                stream, size = get_chunk_data_stream(chunk, validate_crc=True)
-                if size != index.uncompressed_size:
-                    raise ValueError(f"{size} bytes where the index says {index.uncompressed_size}")
-                data = stream.read(size)
+                if chunk.compression:  # decompressed by mcap; an uncompressed one as read
+                    stream, size = get_chunk_data_stream(chunk, validate_crc=False)
+                    data = stream.read(size)
+                else:
+                    data = chunk.data
+                if len(data) != index.uncompressed_size:
+                    raise ValueError(
+                        f"{len(data)} bytes where the index says {index.uncompressed_size}"
+                    )
+                # the chunk CRC as mcap checks it (0: not computed), with ISA-L's crc32
+                if chunk.uncompressed_crc and crc32(data) != chunk.uncompressed_crc:
+                    raise CRCValidationError(chunk.uncompressed_crc, crc32(data), chunk)
                 self._fh.seek(index.chunk_start_offset + index.chunk_length)
                 message_index = self._fh.read(index.message_index_length)
             except Exception as exc:
