@@ -616,8 +616,7 @@ class AnalyzerNode(Node):
         level, message = self._level(res, ages)
         msg = diagnostic_array(self, STATUS_TASK, level, message, self.diagnostic_values(res, ages))
         main = msg.status[0]
-        level, message, values = exposure_status(res)
-        self._add_status(msg, f"{main.name} exposure", level, message, values)
+        self._add_status(msg, f"{main.name} exposure", *exposure_status(res))
         if self._baseline is not None:
             self._add_status(msg, f"{main.name} condition", *self._condition_status())
         self._pub_diag.publish(msg)

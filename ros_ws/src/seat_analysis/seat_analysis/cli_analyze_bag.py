@@ -454,7 +454,7 @@ def condition_text(cond: dict) -> str:
 
 def run(
     args: argparse.Namespace, outputs: StagedOutputs
-) -> tuple[analysis.AnalysisResult, BagData, dict]:
+) -> tuple[analysis.AnalysisResult, BagData, dict, dict | None]:
     settings = settings_from_args(args)
     if settings["exposure_axes"] == "xyz" and args.axis != "z":
         raise CliError("exposure_axes xyz takes the analysed axis as z: use --axis z with it")

@@ -225,7 +225,7 @@ def input_stage(spec: str, duration_s: float) -> dict:
     from seat_sim.excitations.replay import load_replay
 
     bag_dir = str(Path(spec).resolve())
-    samples, fs = load_replay(bag_dir, OPTIMIZER_SETTINGS["input_topic"].default)
+    samples, fs = load_replay(bag_dir, str(OPTIMIZER_SETTINGS["input_topic"].default))
     params = {"excitation": "replay", "replay_bag": bag_dir}
     return {"params": params, "duration_s": (len(samples) - 1) / fs, "label": bag_dir}
 
@@ -499,7 +499,7 @@ def check_args(args) -> str:
                 check_setting(name, value, specs)
             except ValueError as exc:
                 raise ValueError(f"{flag}: {exc}") from None
-        simulation.check_tick(args.rate, specs["tick_period"].default)
+        simulation.check_tick(args.rate, float(specs["tick_period"].default))
     except ValueError as exc:
         return str(exc)
     t = args.optimize_timeout

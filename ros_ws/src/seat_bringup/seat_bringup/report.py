@@ -266,14 +266,14 @@ def suspension_travel(bag: str, stages: list[StageMeasurement]) -> dict:
     """
     from seat_common import bag as bag_io
 
-    t, x = [], []
+    stamps, travel = [], []
     with bag_io.open_bag(bag) as reader:
         for _, msgtype, _, raw in reader.messages(["/seat/joint_states"]):
             msg = reader.deserialize(raw, msgtype)
             if "suspension" in msg.name:
-                t.append(msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
-                x.append(msg.position[list(msg.name).index("suspension")])
-    t, x = np.asarray(t), np.asarray(x)
+                stamps.append(msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec)
+                travel.append(msg.position[list(msg.name).index("suspension")])
+    t, x = np.asarray(stamps), np.asarray(travel)
     out = {}
     for st in stages:
         sel = x[(t >= st.t_start_s) & (t <= st.t_end_s)]

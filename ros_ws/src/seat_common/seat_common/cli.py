@@ -15,6 +15,9 @@ import sys
 import tempfile
 from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
+from typing import TypeVar
+
+T = TypeVar("T")
 
 
 class CliError(Exception):
@@ -264,10 +267,10 @@ def _raise_interrupt(signum, frame):
 
 def run_cli(
     prog: str,
-    work: Callable[[], object],
+    work: Callable[[], T],
     expected: tuple[type[BaseException], ...],
     on_failure: Callable[[], None] | None = None,
-) -> tuple[int, object]:
+) -> tuple[int, T | None]:
     """Run a CLI's `work()` the way every seatvib CLI ends: (0, its result), or after one
     line on stderr (1, None) for an expected error or a bug, (130, None) for Ctrl-C or
     SIGTERM ("interrupted, nothing written"). `on_failure()` runs first on every failure
@@ -303,18 +306,18 @@ def run_cli(
 def run_staged(
     prog: str,
     targets: Mapping[str, str | os.PathLike | None],
-    work: Callable[[StagedOutputs], object],
+    work: Callable[[StagedOutputs], T],
     expected: tuple[type[BaseException], ...] = (CliError, ValueError, OSError),
     on_failure: Callable[[], None] | None = None,
     directories: Mapping[str, Callable[[Path], object]] | None = None,
     inputs: Iterable[str | os.PathLike | None] = (),
-) -> tuple[int, object]:
+) -> tuple[int, T | None]:
     """`run_cli` of `work(outputs)`, outputs = StagedOutputs(targets, inputs=inputs): every
     staged output is discarded on any failure (after `on_failure()`).
     """
     staged: list[StagedOutputs] = []
 
-    def run():
+    def run() -> T:
         staged.append(StagedOutputs(targets, CliError, directories, inputs))
         return work(staged[0])
 

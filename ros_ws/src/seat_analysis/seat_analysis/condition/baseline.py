@@ -48,9 +48,15 @@ def _from_json(path: Path) -> Baseline:
     if not isinstance(doc, dict) or not any(k in doc for k in RESPONSE_KEYS):
         raise ValueError(f"baseline {path} is not an analyze_bag JSON (no {RESPONSE_KEYS[0]})")
     response = {k: _number(doc, k, str(path)) for k in RESPONSE_KEYS}
-    cond = doc.get("condition") if isinstance(doc.get("condition"), dict) else {}
-    seat = cond.get("seat") if isinstance(cond.get("seat"), dict) else None
-    estimate = cond.get("estimate") if isinstance(cond.get("estimate"), dict) else {}
+    cond = doc.get("condition")
+    if not isinstance(cond, dict):
+        cond = {}
+    seat = cond.get("seat")
+    if not isinstance(seat, dict):
+        seat = None
+    estimate = cond.get("estimate")
+    if not isinstance(estimate, dict):
+        estimate = {}
     reference = {k: _number(estimate, k, str(path)) for k in IDENTIFIED}
     if seat is None or not all(math.isfinite(v) for v in reference.values()):
         seat, reference = None, {}

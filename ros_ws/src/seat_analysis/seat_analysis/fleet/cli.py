@@ -17,6 +17,7 @@ import argparse
 import os
 import shutil
 import sys
+from collections.abc import Callable
 from pathlib import Path
 
 from seat_common import bag as bag_io
@@ -123,6 +124,11 @@ def _rows_with_vehicles(bags, rows, rule: VehicleRule) -> list[dict]:
     return out
 
 
+def _png_writer(fig, path: Path) -> Callable[[Path], object]:
+    """A `write_with` writer saving `fig` as `path` (the staged directory's file)."""
+    return lambda _: fig.savefig(path, dpi=100)
+
+
 def run(args: argparse.Namespace, outputs: StagedOutputs) -> dict:
     settings = fleet_settings(args)
     rule = VehicleRule.parse(args.vehicle_from)
@@ -161,7 +167,7 @@ def run(args: argparse.Namespace, outputs: StagedOutputs) -> dict:
     written = []
     for name, fig in figures.items():
         if fig is not None:
-            outputs.write_with("out", lambda _, f=fig, n=name: f.savefig(out_dir / n, dpi=100))
+            outputs.write_with("out", _png_writer(fig, out_dir / name))
             written.append(name)
     facts = {
         "engine": engine_text,
@@ -188,6 +194,7 @@ def main(argv: list[str] | None = None) -> int:
     )  # the bags found are protected in run(): DIR may lie beside them in their folder
     if rc:
         return rc
+    assert done is not None  # rc 0: run's result
     if not args.quiet:
         n, bad = done["bags"], done["failed"]
         print(

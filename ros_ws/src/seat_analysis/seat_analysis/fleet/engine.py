@@ -46,7 +46,7 @@ def run(
     paths = [str(Path(b).resolve()) for b in bags]  # workers may run elsewhere
     futures = client.map(analyze_one, paths, settings=settings, topics=topics, pure=False)
     index = {f.key: i for i, f in enumerate(futures)}
-    rows: list[dict | None] = [None] * len(futures)
+    rows: dict[int, dict] = {}  # every future completes once: all indices are filled
     for done, future in enumerate(as_completed(futures, loop=client.loop), 1):
         try:
             rows[index[future.key]] = future.result()
@@ -54,7 +54,7 @@ def run(
             rows[index[future.key]] = _failed_row(exc)
         if on_done is not None:
             on_done(done, len(futures))
-    return rows
+    return [rows[i] for i in range(len(futures))]
 
 
 class Progress:

@@ -60,7 +60,7 @@ def bag_facts(path: Path) -> dict:
     from seat_common import bag as bag_io
 
     files = [path] if path.is_file() else [f for f in path.rglob("*") if f.is_file()]
-    facts = {"size_bytes": sum(f.stat().st_size for f in files), "custom_data": None}
+    facts: dict = {"size_bytes": sum(f.stat().st_size for f in files), "custom_data": None}
     if path.is_dir() and (path / "metadata.yaml").is_file():
         info = bag_io.read_metadata(path)
         facts["start_ns"] = int(info.start_ns) if info.message_count else 0

@@ -75,7 +75,7 @@ class Problem(ABC):
     name: ClassVar[str]
     summary: ClassVar[str] = ""  # one phrase for the `problem` setting's description
     settings: ClassVar[tuple[SettingSpec, ...]] = ()
-    objectives: tuple[Quantity, ...]
+    objectives: ClassVar[tuple[Quantity, ...]]
     constraints: tuple[Constraint, ...] = ()
     space: DesignSpace
     parallel: bool = False  # True: one design costs enough for a process pool to pay

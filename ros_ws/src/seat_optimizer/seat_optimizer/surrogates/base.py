@@ -52,7 +52,7 @@ class Surrogate(ABC):
     summary: ClassVar[str] = ""  # one phrase for the `surrogate` setting's description
     settings: ClassVar[tuple[SettingSpec, ...]] = ()
     seed_stream: ClassVar[str] = "model"
-    has_std: ClassVar[bool] = False
+    has_std: bool = False  # a class default; a model may set its own (gabp: by ensemble)
     # set by fit: per output, True where the predictive sd is that of log y (a relative one)
     log_outputs: np.ndarray | None = None
 

@@ -186,6 +186,7 @@ class GABPSurrogate(Surrogate):
         return self
 
     def predict(self, X, return_std: bool = False):
+        assert self.networks is not None, "predict before fit"
         Zs = self.networks.predict_all(X)  # (members, n, n_out), model units
         mu = from_model_units(Zs.mean(axis=0), self.log_outputs)
         if not return_std:
@@ -195,6 +196,7 @@ class GABPSurrogate(Surrogate):
         return mu, Zs.std(axis=0, ddof=1)
 
     def fitted_info(self) -> dict:
+        assert self.log_outputs is not None and self.reg is not None, "fitted_info before fit"
         return {
             "log_outputs": [bool(v) for v in self.log_outputs],
             "output_layer": self.gabp.gabp_output_layer,
@@ -247,6 +249,7 @@ class GABPSurrogate(Surrogate):
         batch = plan.runs * (plan.folds * plan.repeats + 1)
         share = 1.0 / (1 + batch) if batch else 1.0
         model = cls.create(settings, bounds, seed).fit(X, Y, _phase(progress, 0.0, share), cancel)
+        assert model.reg is not None  # set by fit
         report = initial_report(model, X, Y, plan)
         if plan.runs == 0:
             return model, report
