@@ -40,10 +40,15 @@ def test_demo_writes_the_bag_summary_figures_and_report(demo_run):
     seat = SeatParams(friction=OPTIMIZER_FRICTION)
     if seat.friction in model.LINEAR_MODES:
         f_ref, tr_ref = model.resonance(seat)
+        band = (f_ref - 0.08, f_ref + 0.08)
     else:
-        _, f_ref, tr_ref = rig.sweep_transmissibility(seat, fs=200.0, duration_s=40.0)
+        curve, f_ref, tr_ref = rig.sweep_transmissibility(seat, fs=200.0, duration_s=40.0)
+        # a friction-damped peak is flat: its frequency is only defined to within the band
+        # where the reference curve is within 1 % of its peak (0.9-1.3 Hz on this seat)
+        near = curve.frequency_hz[(curve.magnitude >= 0.99 * tr_ref) & (curve.frequency_hz >= 0.5)]
+        band = (near.min() - 0.02, near.max() + 0.02)
     assert before["peak_transmissibility"] == pytest.approx(tr_ref, rel=0.02)
-    assert abs(before["resonance_frequency_hz"] - f_ref) < 0.08
+    assert band[0] <= before["resonance_frequency_hz"] <= band[1], (f_ref, band)
     # under the floor input (EM3, the optimizer's realisation) the optimized seat is better
     # on what it was optimized for, measured live, and meets every limit
     bi, ai = summary["before_input"], summary["after_input"]

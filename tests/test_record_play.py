@@ -639,6 +639,70 @@ def test_resubscription_records_what_the_old_subscription_received(graph, tmp_pa
     graph.node.destroy_publisher(best_effort)
 
 
+def test_sim_time_recorder_never_writes_time_zero(graph, tmp_path):
+    """With use_sim_time, messages that arrive before the first /clock are written with the
+    first valid clock time, in order (they used to get record time 0: a bag 'starting' in
+    1970). Deterministic: the recorder's node is spun here until each step is seen."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.parameter import Parameter
+
+    from seat_bringup.record_node import Recorder
+
+    topic, clock_ns = "/early/x", 7 * NS
+    pub = graph.node.create_publisher(Int64, topic, RELIABLE)
+    clock_pub = graph.node.create_publisher(Clock, "/clock", RELIABLE)
+    bag = bag_io.RecordingBag(tmp_path / "early")
+    bag.open()
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = None
+    try:
+        node = Node(
+            "early_recorder",
+            context=context,
+            parameter_overrides=[Parameter("use_sim_time", value=True)],
+        )
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+
+        def spin_until(predicate, what):
+            wait_for(lambda: executor.spin_once(timeout_sec=0.02) or predicate(), what=what)
+
+        spin_until(lambda: node.get_publishers_info_by_topic(topic), "the publisher")
+        rec = Recorder(node, bag, TopicSelection([topic]), discovery_interval=3600.0)
+        spin_until(lambda: pub.get_subscription_count() > 0, "the recorder's subscription")
+        for i in range(5):
+            pub.publish(Int64(data=i))
+        spin_until(lambda: rec.received[topic] == 5, "five messages before any /clock")
+        assert node.get_clock().now().nanoseconds == 0
+        spin_until(lambda: clock_pub.get_subscription_count() > 0, "the node's /clock")
+        stamp = Clock()
+        stamp.clock.sec = clock_ns // NS
+        # /clock is best effort on the time source's side: sent until it is seen
+        spin_until(
+            lambda: clock_pub.publish(stamp) or node.get_clock().now().nanoseconds == clock_ns,
+            "the first /clock",
+        )
+        pub.publish(Int64(data=5))
+        spin_until(lambda: rec.received[topic] == 6, "a message after the clock")
+        pub.publish(Int64(data=6))
+        spin_until(lambda: rec.received[topic] == 7, "another one")
+        rec.finish()
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown(context=context)
+        bag.close()
+    assert seq_values(tmp_path / "early", topic) == list(range(7))
+    with bag_io.open_bag(tmp_path / "early") as reader:
+        times = [t for _, _, t, _ in reader.messages()]
+    assert times == [clock_ns] * 7
+    graph.node.destroy_publisher(pub)
+    graph.node.destroy_publisher(clock_pub)
+
+
 def test_record_split_sqlite3_by_duration_and_mcap_by_size_then_sigterm(graph, procs, tmp_path):
     node = graph.node
     imu_pub = node.create_publisher(Imu, "/split/imu", qos_profile_sensor_data)

@@ -19,7 +19,7 @@ def _predicted(res) -> np.ndarray:
 
 @pytest.mark.parametrize("seed", [1, 7])
 def test_paper_pipeline_predicts_nothing_non_physical_and_warns_when_off(seed):
-    res = pl.run_optimization(pl.OptimizerConfig(seed=seed, accuracy_seeds=0))
+    res = pl.run_optimization(pl.OptimizerConfig.preset("paper", seed=seed, accuracy_seeds=0))
     P = _predicted(res)
     assert len(P) and np.all(P > 0)
     # nothing below the widened range of the samples: TR >= 1 on this seat everywhere
@@ -35,7 +35,9 @@ def test_paper_pipeline_predicts_nothing_non_physical_and_warns_when_off(seed):
 
 @pytest.mark.parametrize("seed", [1, 7])
 def test_improved_pipeline_predicts_its_selected_design_within_one_percent(seed):
-    res = pl.run_optimization(pl.OptimizerConfig.improved(seed=seed, accuracy_seeds=0))
+    res = pl.run_optimization(
+        pl.OptimizerConfig.improved(problem="paper", seed=seed, accuracy_seeds=0)
+    )
     assert np.all(_predicted(res) > 0)
     assert max(res["selected"]["relative_error_pct"].values()) <= 1.0
     assert len(res["pareto_front"]) >= 10

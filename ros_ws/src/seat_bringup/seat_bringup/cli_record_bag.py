@@ -327,6 +327,11 @@ def _record(bag, selection, args, ros_args, stop: StopFlag) -> int:
             failure = _write_failure(bag, exc)
         finally:
             executor.shutdown(timeout_sec=0)
+        if failure is None:
+            try:
+                rec.finish()
+            except (OSError, BagError, ValueError) as exc:
+                failure = _write_failure(bag, exc)
         received = rec.received_total
         missing = selection.missing(rec.recorded_topics)
     finally:

@@ -37,6 +37,7 @@ from rclpy.qos import qos_profile_sensor_data
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 
+from seat_common import topics
 from seat_common.cli import CliError, CliParser, check_inputs_kept, enclosing_bag, print_error
 from seat_common.executables import find_executable
 from seat_common.settings import check_setting
@@ -528,6 +529,13 @@ def run(args, out: Path) -> int:
         "realtime:=false",
         "-p",
         f"speed_factor:={args.speed}",
+        # the measured streams reliable (the analyzer's best-effort subscription still
+        # matches): the recorder gets every sample back from DDS on a loaded machine
+        *(
+            arg
+            for topic in (topics.FLOOR_TOPIC, topics.CUSHION_TOPIC, topics.JOINTS_TOPIC)
+            for arg in ("-p", f"qos_overrides.{NS}/{topic}.publisher.reliability:=reliable")
+        ),
     ]
     rclpy.init()
     node = None

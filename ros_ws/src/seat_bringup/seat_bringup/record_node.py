@@ -131,6 +131,9 @@ class Recorder:
         self.recorded: dict[str, _Recorded] = {}
         self.skipped: set[str] = set()
         self.received: dict[str, int] = {}
+        # messages received while the node's clock reads 0 (use_sim_time, no /clock yet):
+        # written, in order, with the first valid time (or at finish), never with time 0
+        self._early: list[tuple[str, bytes]] = []
         self.scan()
         # discovery and flushing run on steady time: with use_sim_time and no /clock (yet)
         # ROS-time timers would never fire
@@ -204,11 +207,30 @@ class Recorder:
         clock = self.node.get_clock()
         received = self.received
 
+        early = self._early
+
         def on_message(data: bytes) -> None:
             received[topic] += 1
-            bag.write(topic, clock.now().nanoseconds, data)
+            t = clock.now().nanoseconds
+            if t <= 0:
+                early.append((topic, data))
+                return
+            if early:
+                self._write_early(t)
+            bag.write(topic, t, data)
 
         return on_message
+
+    def _write_early(self, t_ns: int) -> None:
+        for topic, data in self._early:
+            self.bag.write(topic, t_ns, data)
+        self._early.clear()
+
+    def finish(self) -> None:
+        """Write what arrived before the clock was valid: with the clock's time if it is
+        valid now, else (no /clock ever came) at 1 ns, in the order received."""
+        if self._early:
+            self._write_early(max(1, self.node.get_clock().now().nanoseconds))
 
     # ------------------------------------------------------------------ state
     @property
