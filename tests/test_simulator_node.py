@@ -337,6 +337,50 @@ def test_faster_than_real_time_publishes_clock(sim):
     assert fast.returncode == 0, output
 
 
+def test_self_clocked_sim_time_goes_on_where_it_stopped():
+    """realtime false (the node is the clock): a stop longer than the sim time's lead over
+    the wall clock, then reset and start, continues the stamps one period after the last
+    one. It used to jump to the wall clock (a hole in the data a stage of the demo measured
+    as part of its run)."""
+    fast = start_simulator(
+        "-r",
+        "__ns:=/cont",
+        "-p",
+        "realtime:=false",
+        "-p",
+        "speed_factor:=1.0",
+        "-p",
+        "excitation:=sine",
+        "-p",
+        f"rate:={RATE}",
+    )
+    probe = Probe("/cont", only=("floor",))
+    try:
+        assert probe.wait_for(lambda d: len(d["floor"]) > 50, timeout=30.0)
+        assert probe.trigger("stop").success
+        # the last sample stamped before the stop arrives; then 1.5 s of wall time pass
+        stopped = probe.wait_until(
+            lambda d: (
+                max(d["floor"])
+                if time.time_ns() - max(v[3] for v in d["floor"].values()) > 1.5e9
+                else None
+            ),
+            30.0,
+            "1.5 s without samples after the stop",
+        )
+        assert probe.trigger("reset").success and probe.trigger("start").success
+        later = probe.wait_until(
+            lambda d: sorted(t for t in d["floor"] if t > stopped) or None,
+            30.0,
+            "samples after the restart",
+        )
+        assert later[0] == stopped + PERIOD_NS  # no jump over the stop
+    finally:
+        probe.close()
+        output = stop_process(fast)
+    assert fast.returncode == 0, output
+
+
 @pytest.mark.parametrize(
     "arg,words", [("K1:=-3.0", "K1"), ("excitation:=bogus", "excitation"), ("rate:=0", "rate")]
 )

@@ -14,6 +14,7 @@ from .settings import parse_frequencies
 
 UNEXCITED_DB = 80.0  # bins whose input PSD is this far below the band's maximum ...
 UNEXCITED_COHERENCE = 1e-3  # ... get this coherence for the peak search (excluded)
+SWEEP_FRONT_DB = 30.0  # a sweep has covered the bins whose input PSD is within this of the max
 
 
 def search_band(spec: spectral.Spectrum, settings: dict, swept) -> tuple[float, float]:
@@ -24,6 +25,15 @@ def search_band(spec: spectral.Spectrum, settings: dict, swept) -> tuple[float, 
     if spec.excitation != "sweep" or not f_min <= f_max:
         return lo, hi
     margin = 3.0 * float(spec.frequency_hz[1] - spec.frequency_hz[0])
+    # `swept` comes from excitation/frequency, whose messages arrive as they are sent, while
+    # the acceleration samples may still queue for seconds (a busy analyzer): bound the top
+    # by what the record itself holds, the highest bin the input excites within
+    # SWEEP_FRONT_DB of the band's maximum (the PSD falls 30-50 dB beyond the front).
+    f = spec.frequency_hz
+    sel = (f >= lo) & (f <= min(hi, f_max + margin)) & np.isfinite(spec.gxx)
+    if np.any(sel):
+        strong = sel & (spec.gxx >= np.nanmax(spec.gxx[sel]) * 10 ** (-SWEEP_FRONT_DB / 10))
+        f_max = min(f_max, float(f[strong][-1]))
     band = (max(lo, f_min - margin), min(hi, f_max + margin))
     return band if band[1] - band[0] > 2 * margin else (lo, hi)
 

@@ -55,7 +55,7 @@ INPUT_SEED = OPTIMIZER_SETTINGS["input_seed"].default  # the optimizer's EM real
 # the optimizer's improved pipeline (GP surrogate with infill rounds), as ROS parameters
 IMPROVED_PIPELINE = PRESETS["improved"]
 NS = "/seat"
-DRAIN_S = 1.0  # wall time the analyzer gets to take samples in flight before its reset
+DRAIN_TIMEOUT_S = 60.0  # wall time the analyzer gets to take the samples in flight
 RECORD_SLACK_S = 0.05  # analyzer record longer than the stage by more: it held older samples
 ANALYZER_STATUS = f"{NS}/analyzer: analyzer"  # seat_common.ros.status_name
 SEAT_VALUE = ("seat_value", "SEAT")  # what a floor-input stage must report
@@ -80,6 +80,7 @@ class Monitor(Node):
         self.spectrum: list = []
         self.spectrum_count = 0
         self.metrics: dict = {}
+        self.flushed = False  # the newest analyzer status is an idle flush (input drained)
         self.create_subscription(
             Float64, "excitation/frequency", self._on_freq, qos_profile_sensor_data
         )
@@ -118,7 +119,9 @@ class Monitor(Node):
     def _on_diag(self, msg):
         for st in msg.status:
             if st.name == ANALYZER_STATUS:
+                flushes = self.metrics.get("idle_flushes", 0) or 0
                 self.metrics = {kv.key: _maybe_float(kv.value) for kv in st.values}
+                self.flushed = (self.metrics.get("idle_flushes", 0) or 0) > flushes
                 self.metrics["_level"] = (
                     int.from_bytes(st.level, "little")
                     if isinstance(st.level, bytes)
@@ -165,6 +168,21 @@ RETRYABLE = {
     "analyzer_reset": 5.0,
     "apply": 20.0,
 }
+
+
+def drain(node: Monitor, procs: Processes) -> None:
+    """With the simulator stopped: spin until the analyzer has taken every sample in flight.
+    A busy analyzer runs seconds behind (its input queues hold qos_depth = 5000 samples);
+    once it has received nothing new for idle_flush_s (steady time) it publishes the
+    flushed result and a status with idle_flushes raised (no timer status follows while
+    /clock stands still). Returns at once when the analyzer was idle already."""
+    spin_until(
+        node,
+        lambda: node.flushed,
+        DRAIN_TIMEOUT_S,
+        "the analyzer did not catch up with the stopped simulator",
+        procs.check,
+    )
 
 
 def pause(node: Node, procs: Processes, seconds: float) -> None:
@@ -319,13 +337,18 @@ def measure(
     A swept-sine transmissibility is only right when the analyzer holds the whole sweep from
     its start and nothing before it (missing the first 0.5 s of a 40 s sweep moved the peak
     by 1-10 %, docs/analysis.md). So: stop the simulator (its /clock stops too), restart its
-    sweep (it stays stopped), give the analyzer DRAIN_S to take what is still in flight,
+    sweep (it stays stopped), wait until the analyzer has taken what is still in flight,
     reset it, start the simulator; afterwards check that the analyzer's record spans no
     more than the run, and run the stage once more if it does.
     """
     for attempt in (1, 2):
         st = _one_sweep(node, procs, name, sweep_s, seat, timeout_s, quiet, needs)
         extra_s = st.value("duration_s") - (st.t_end_s - st.t_start_s)
+        if extra_s < -RECORD_SLACK_S:
+            raise DemoError(
+                f"the analyzer's {name} record is {-extra_s:.2f} s shorter than the run "
+                "(samples lost)"
+            )
         if not extra_s > RECORD_SLACK_S:
             return st
         print(
@@ -348,7 +371,7 @@ def _one_sweep(
         raise DemoError("no /clock from the simulator")
     for service in ("sim_stop", "sim_reset"):
         call(node, procs, service, 30.0)
-    pause(node, procs, DRAIN_S)
+    drain(node, procs)  # else the reset leaves the previous stage's queued samples
     call(node, procs, "analyzer_reset", 30.0)
     t0 = node.sim_time()  # the clock stands still until the start
     call(node, procs, "sim_start", 30.0)
@@ -375,17 +398,10 @@ def _one_sweep(
         f"the {name} sweep did not finish",
         progress,
     )
-    seen = node.spectrum_count
-    spin_until(
-        node,
-        lambda: node.spectrum_count > seen + 1 and node.metrics,
-        30.0,
-        "the analyzer published no result after the sweep",
-        progress,
-    )
-    metrics = dict(node.metrics)
     call(node, procs, "sim_stop", 30.0)  # the rig rests until the next stage
     pause(node, procs, 0.3)  # the clock's last tick: the end of all the analyzer has seen
+    drain(node, procs)  # the analyzer holds the whole run: its flushed result is final
+    metrics = dict(node.metrics)
     st = report.StageMeasurement(
         name=name, metrics=metrics, seat=seat, t_start_s=t0, t_end_s=node.sim_time()
     )

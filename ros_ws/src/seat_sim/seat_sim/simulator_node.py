@@ -257,9 +257,10 @@ class SimulatorNode(Node):
         """Count samples due from now on; in real time also restart the stamps at now."""
         self._wall_origin = (self._now_ns(), self._k)
         if rebase_stamps or self._realtime:
-            # faster than real time the stamps are the sim time of /clock: never step back
+            # faster than real time the stamps are the sim time of /clock: it goes on where
+            # it stopped (a reset after a long stop must not jump it to the wall clock)
             now = self.get_clock().now().nanoseconds
-            start = now if self._realtime else max(now, self._next_stamp_ns)
+            start = now if self._realtime or not self._next_stamp_ns else self._next_stamp_ns
             self._stamp_origin = (start, self._k)
 
     def _restart_run(self) -> None:
