@@ -256,3 +256,22 @@ def test_a_sweep_on_its_way_is_searched_only_where_it_has_been():
         assert f_res <= f_now + 0.2, (f_now, f_res, peak)  # never beyond the sweep front
         if f_now > 4.0:  # once past the resonance: the seat's peak, not leakage
             assert abs(f_res - f_exact) < 0.1 and peak == pytest.approx(tr_exact, rel=0.02)
+
+
+def test_a_sweep_search_band_ends_where_the_record_input_does():
+    """The excitation-frequency hint may run ahead of the samples (a busy analyzer): the band
+    ends at the highest bin the record's own input excites (within SWEEP_FRONT_DB)."""
+    from types import SimpleNamespace
+
+    from seat_analysis import transmissibility
+
+    f = np.arange(0, 25.0, 0.05)
+    settings = {"band_low_hz": 0.5, "band_high_hz": 20.0}
+    covered = SimpleNamespace(excitation="sweep", frequency_hz=f, gxx=np.ones_like(f))
+    assert transmissibility.search_band(covered, settings, (0.5, 20.0)) == (0.5, 20.0)
+    ahead = SimpleNamespace(excitation="sweep", frequency_hz=f, gxx=np.where(f <= 12.0, 1.0, 1e-4))
+    lo, hi = transmissibility.search_band(ahead, settings, (0.5, 20.0))
+    assert lo == 0.5 and hi == pytest.approx(12.0 + 3 * 0.05)
+    # not a sweep: the settings' band
+    ahead.excitation = "random"
+    assert transmissibility.search_band(ahead, settings, (0.5, 20.0)) == (0.5, 20.0)
