@@ -260,7 +260,8 @@ def test_a_sweep_on_its_way_is_searched_only_where_it_has_been():
 
 def test_a_sweep_search_band_ends_where_the_record_input_does():
     """The excitation-frequency hint may run ahead of the samples (a busy analyzer): the band
-    ends at the highest bin the record's own input excites (within SWEEP_FRONT_DB)."""
+    ends at the highest bin the record's own input excites (within SWEEP_FRONT_DB).
+    """
     from types import SimpleNamespace
 
     from seat_analysis import transmissibility

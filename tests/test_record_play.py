@@ -649,7 +649,8 @@ def test_resubscription_records_what_the_old_subscription_received(graph, tmp_pa
 def test_sim_time_recorder_never_writes_time_zero(graph, tmp_path):
     """With use_sim_time, messages that arrive before the first /clock are written with the
     first valid clock time, in order (they used to get record time 0: a bag 'starting' in
-    1970). Deterministic: the recorder's node is spun here until each step is seen."""
+    1970). Deterministic: the recorder's node is spun here until each step is seen.
+    """
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node

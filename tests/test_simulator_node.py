@@ -341,7 +341,8 @@ def test_self_clocked_sim_time_goes_on_where_it_stopped():
     """realtime false (the node is the clock): a stop longer than the sim time's lead over
     the wall clock, then reset and start, continues the stamps one period after the last
     one. It used to jump to the wall clock (a hole in the data a stage of the demo measured
-    as part of its run)."""
+    as part of its run).
+    """
     fast = start_simulator(
         "-r",
         "__ns:=/cont",

@@ -175,7 +175,8 @@ def drain(node: Monitor, procs: Processes) -> None:
     A busy analyzer runs seconds behind (its input queues hold qos_depth = 5000 samples);
     once it has received nothing new for idle_flush_s (steady time) it publishes the
     flushed result and a status with idle_flushes raised (no timer status follows while
-    /clock stands still). Returns at once when the analyzer was idle already."""
+    /clock stands still). Returns at once when the analyzer was idle already.
+    """
     spin_until(
         node,
         lambda: node.flushed,

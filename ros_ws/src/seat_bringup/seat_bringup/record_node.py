@@ -210,7 +210,8 @@ class Recorder:
 
     def finish(self) -> None:
         """Write what arrived before the clock was valid: with the clock's time if it is
-        valid now, else (no /clock ever came) at 1 ns, in the order received."""
+        valid now, else (no /clock ever came) at 1 ns, in the order received.
+        """
         if self._early:
             self._write_early(max(1, self.node.get_clock().now().nanoseconds))
 
