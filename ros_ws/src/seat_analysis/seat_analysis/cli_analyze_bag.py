@@ -1,35 +1,6 @@
 """`analyze_bag`: the seat analysis (transmissibility, resonance, ISO 2631-1, SEAT) over a bag.
 
-    analyze_bag BAG_DIR [--floor-topic T] [--seat-topic T] [--json FILE] [--plot PNG]
-                [--csv FILE] [--resolution HZ] [--band LO HI] [-p NAME=VALUE ...]
-                [--baseline REF.json|SEAT.yaml]
-
-Reads the floor and seat accelerations (sensor_msgs/Imu ``linear_acceleration`` or
-geometry_msgs/AccelStamped ``accel.linear``, one axis, header stamps, as recorded incl. gravity)
-from an MCAP or sqlite3 rosbag2 bag with ``seat_common.bag``, and runs them through
-``analysis.analyze_records``: the one pipeline the live ``analyzer`` node uses too (stamp
-alignment, resampling, gaps, DC removal, H1/coherence, resonance, damping, a_w/VDV/MTVV, SEAT).
-If the bag has the simulator's ``/seat/excitation/frequency`` (std_msgs/Float64; another topic
-with --excitation-topic, none with --excitation-topic ''), its values are the sweep/random hint
-of ``method=auto``.
-
-Analysis settings are ``analysis.analysis_settings()`` (the analyzer node's parameters): the
-flags below set the common ones, ``-p NAME=VALUE`` any of them; a flag and -p must not
-contradict each other. Every metric of the metric registry reaches the JSON and the summary
-(the daily exposure among them: the `exposure` object). ``--baseline`` adds the `condition`
-object (condition.assess: shifts against the baseline, identified K1 and C1, findings).
-``bag_document`` is the per-bag entry point for scripts and the fleet.
-
-Outputs: a human summary on stdout (unless --quiet), and on request the JSON of INTERFACES.md
-(plus extras: coherence_at_peak, low_coherence_bins, method, excitation, segments, report,
-counters, settings, bag), a three-panel PNG (``plots.analysis_figure``) and a CSV of the
-spectrum (frequency_hz, magnitude, phase_rad, coherence, low_coherence 0/1). Every output is
-written to a temporary file next to its target and renamed into place only when all of them
-succeeded.
-
-Errors: one line `analyze_bag: error: ...` on stderr, exit status 2 (usage) or 1 (missing or
-corrupt bag, missing topic, wrong type, too few samples, bad value, unwritable output); nothing
-is left behind.
+More: docs/modules.md (`seat_analysis.cli_analyze_bag`).
 """
 
 from __future__ import annotations

@@ -1,20 +1,6 @@
 """`demo [--output DIR]`: the suite end to end, as real ROS 2 nodes talking over DDS.
 
-1. starts the simulator (default seat, the paper's rig sweep, faster than real time with
-   /clock), the analyzer, the optimizer (comfort problem under `--input`) and record_bag as
-   separate processes;
-2. measures each stage from rest: stops the simulator, restarts its excitation, resets the
-   analyzer once the samples in flight have reached it, starts the simulator; shows live
-   progress (excitation frequency, peak TR / resonance, samples). Per seat two stages: the
-   rig sweep (the TR curve) and the floor input (an ISO 7096 class, or a bag replayed):
-   SEAT, a_w, VDV and the suspension travel;
-3. calls the optimizer's `optimize` service, then `apply` (which sets the simulator's
-   parameters through its set_parameters service), and measures the optimized seat in the
-   same two stages with the same analyzer;
-4. writes to DIR the recorded bag, summary.json, PNG figures and report.md.
-
-Exits non-zero with one clear line when a stage fails (a node that does not come up, a
-service that does not answer in time).
+More: docs/modules.md (`seat_bringup.demo`).
 """
 
 from __future__ import annotations

@@ -1,28 +1,6 @@
 """`optimize`: the optimizer node's pipeline without ROS.
 
-    optimize --config cfg.yaml --seed 3 --json out/opt.json --plot out/opt.png
-
-    optimize --problem comfort --input EM3 --improved --json out/o.json
-    optimize --problem comfort --input bags/em6_random --improved
-
-Settings (settings.OPTIMIZER_SETTINGS; defaults = the comfort problem with the paper's
-pipeline settings) come from the defaults, then --improved (config.PRESETS["improved"]: GP
-surrogate with infill rounds; the config file's own values win), then --config (a ROS 2
-params file, e.g. the node's, or a plain mapping; config.load_config_file), then
--p NAME=VALUE, then --seed, --problem and --input (the `seed`, `problem` and `input`
-settings). The whole set is
-validated by the core (absurd sizes are refused with its reason). Same settings and seed,
-same result, also with --scheduler (the true-model evaluations as tasks of a Dask cluster).
-
-Outputs: --json FILE, the result JSON (INTERFACES.md schema, as the `optimize` service
-answers, with `sample_points`); --plot PNG, the objective space (samples, fronts, baseline,
-selected) and the transmissibility before/after (plots.py). A progress bar goes to stderr
-when it is a terminal (not with --quiet); a summary line to stdout (not with --quiet).
-
-Errors: one line `optimize: error: ...` on stderr, exit status 2 (usage) or 1 (bad value,
-file or run, an unreachable --scheduler); output files appear only when the whole run
-succeeded (written to temporary files beside them and renamed at the end).
-Ctrl-C or SIGTERM: exit 130, nothing written.
+More: docs/modules.md (`seat_optimizer.cli_optimize`), docs/optimizer.md.
 """
 
 from __future__ import annotations

@@ -1,45 +1,6 @@
 """`simulator` node: the seat model driven by an excitation, published as sensor data.
 
-Thin ROS shell over seat_sim.model (make_simulator), seat_sim.simulation (excitation source,
-statistics) and seat_sim.params: it declares the parameters of params.PARAM_SPECS and
-simulation.run_settings() (the excitation parameters come from the excitation registry),
-validates changes with the same core checks, and turns each batch
-of samples into messages.
-
-Topics (relative to the node namespace, default /seat), sensor-data QoS (best effort,
-volatile, keep last HISTORY_DEPTH so a whole batch fits; qos_overrides.* parameters):
-  floor/imu, cushion/imu   sensor_msgs/Imu, REP 145 (+9.80665 m/s^2 on z; orientation and
-                           angular velocity not given: their covariance[0] is -1)
-  joint_states             sensor_msgs/JointState: suspension, cushion (deflection [m],
-                           velocity [m/s], force [N], compression positive)
-  excitation/frequency     std_msgs/Float64 [Hz], once per tick (latest value; none when NaN)
-  /diagnostics             diagnostic_msgs/DiagnosticArray, 1 Hz, status "<node>: simulator"
-  /clock                   rosgraph_msgs/Clock, only while realtime is false
-
-Services (node-private: ~/reset, ~/start, ~/stop, std_srvs/Trigger): reset restarts the
-excitation and the model from rest; stop pauses; start resumes.
-
-Timing: sample k of a run carries the stamp t0 + k/rate, t0 the node clock when the run
-(re)started. Every tick publishes the samples due by then, (now - t0) * rate, in one batch,
-so the count follows the clock without accumulating timer jitter: a subscriber needs a
-depth of at least rate * tick_period (tick_period = 1/rate: one sample per tick).
-rate x tick_period is at most simulation.MAX_TICK_SAMPLES (refused otherwise), so a late tick
-catches up within the history depth; only a stall of over 1 s skips ahead (counted, WARN for
-SKIP_WARN_S). With realtime false the run advances speed_factor times faster than the steady
-clock, and the stamps (samples, /diagnostics) are the simulated time, also published on /clock
-(so use_sim_time works with it). docs/ros_install.md.
-
-Live parameter changes (validated first, refused with the core's reason):
-  seat parameters   applied to the running model (state kept: the next tick uses them);
-                    a switch between a linear friction mode and coulomb restarts the model
-                    from rest (they have different states)
-  excitation setting the excitation is rebuilt and restarts from t = 0; the model keeps its
-                    state (so a transient follows, as on a rig)
-  rate              a clean restart: new model and excitation from rest at the new rate,
-                    stamps continue from now
-  tick_period       the timer is recreated; realtime, speed_factor: the pacing re-anchors
-Non-finite model output is never published: the node halts, reports ERROR on /diagnostics
-and logs; reset (and start) resumes.
+More: docs/modules.md (`seat_sim.simulator_node`).
 """
 
 from __future__ import annotations

@@ -1,17 +1,6 @@
 """One MCAP storage file, written and read with the ``mcap`` library.
 
-Writing: mcap's ``Writer`` (ros2 profile, ``ros2msg`` schemas, ``cdr`` channels carrying
-rosbag2's ``offered_qos_profiles``, chunk CRCs, zstd or no chunk compression) on an
-unbuffered sink, so every finished chunk is with the OS at once (a killed writer loses only
-its open chunk) and the writer knows how many messages are on disk. The bag information
-goes into a ``rosbag2`` metadata record when the file is opened (custom data, distro) and
-again when it is closed (everything), as rosbag2 does.
-
-Reading: mcap's ``SeekingReader`` with CRC validation for the summary and for messages in
-log-time order; :meth:`McapFileReader.chunks` hands whole chunks (decompressed by
-mcap, CRC-checked as mcap checks them, with ISA-L's crc32: the same CRC-32, a few times
-faster than zlib's) to the bulk decoders. A CRC of 0 means "not computed" (MCAP spec):
-such chunks (rosbags, older writers) are read unchecked.
+More: docs/modules.md (`seat_common.bag.storage_mcap`).
 """
 
 from __future__ import annotations
