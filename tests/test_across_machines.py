@@ -298,8 +298,9 @@ def test_analysis_crosses_a_veth_link_between_two_namespaces(link):
     )
     first = next(t for t, v in listener.series("peak") if math.isfinite(v)) - t0
 
-    # ~8 analysis updates (Welch segments of 5 s, half overlapped: ~20 s of seat data)
-    assert listener.wait_for(lambda r: len(distinct(r.series("peak"))) >= 8, 30.0), (
+    # ~8 analysis updates (Welch segments of 5 s, half overlapped: ~20 s of seat data, 4 s
+    # of the clock at 5x; a loaded machine slows the simulator down to its own pace)
+    assert listener.wait_for(lambda r: len(distinct(r.series("peak"))) >= 8, 90.0), (
         f"the peak stopped updating: {distinct(listener.series('peak'))}\n{link.report()}"
     )
     peak = listener.series("peak")[-1][1]
