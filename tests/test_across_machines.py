@@ -45,7 +45,7 @@ pytestmark = pytest.mark.slow
 
 BIN = Path(__file__).resolve().parents[1] / ".venv" / "bin"
 SIMULATOR, ANALYZER, PYTHON = (str(BIN / name) for name in ("simulator", "analyzer", "python"))
-RATE, SPEED = 200.0, 5.0
+RATE, SPEED = 100.0, 5.0  # 2 x 500 Imu messages/s: room beside other load
 PREFIX = "10.213.0"  # link-local to the veth pair: no route in or out of the namespaces
 VETH_A, VETH_B = "seatvib_a", "seatvib_b"  # names inside the namespaces only
 DOMAIN_ID = str(120 + os.getpid() % 100)  # not conftest.py's 1..100

@@ -6,9 +6,10 @@ of simulated data takes a few seconds; a second analyzer reads geometry_msgs/Acc
 custom topics (x axis) from a publisher in this process, in real time. A probe node in this
 process subscribes to the outputs and calls the services.
 
-Rate note: Python rclpy moves ~5-10 k messages/s per process here, so the simulator runs
-at 100 Hz x 10 (1000 samples/s per topic, 3 messages each; 500 Hz x 20 would be 10 k
-samples/s per topic, more than a loaded 2-core machine moves through Python).
+Rate note: the analyzer takes about 0.9 of a core for 2 x 1000 Imu messages/s
+(bench/bench_analyzer_node.py), so at 100 Hz x 10 any other load on a 2-core machine made it
+drop most samples, and at x 4 two busy processes beside it still did; 100 Hz x 2 (200
+samples/s per topic) leaves it room.
 """
 
 import math
@@ -40,7 +41,7 @@ pytestmark = pytest.mark.ros
 BIN = Path(__file__).resolve().parents[1] / ".venv" / "bin"
 ANALYZER, SIMULATOR = str(BIN / "analyzer"), str(BIN / "simulator")
 STATUS = "analyzer"  # the status is "<node>: analyzer"
-RATE, SPEED = 100.0, 10.0
+RATE, SPEED = 100.0, 2.0
 METRIC_KEYS = {
     "resonance_frequency_hz",
     "peak_transmissibility",
@@ -247,7 +248,7 @@ def test_diagnostics_carry_every_metric_and_report_ok(rig):
     assert num(values, "detected_rate_hz") == RATE and num(values, "sample_rate_hz") == RATE
     assert int(values["received_floor"]) > 0 and int(values["received_seat"]) > 0
     assert values["rejected_samples"] == "0"
-    assert int(values["gaps"]) < 10  # best effort at 10x on a busy machine: a rare lost batch
+    assert int(values["gaps"]) < 10  # best effort on a busy machine: a rare lost batch
     assert num(values, "coherence_at_peak") > 0.95
     assert 0.1 < num(values, "damping_ratio") < 1.0
     assert (
