@@ -26,6 +26,7 @@ ROS_MODULES = (  # nodes, their shared ROS helpers, the executables around them
     "seat_bringup.cli_play_bag",
     "seat_bringup.cli_bringup",
     "seat_bringup.demo",
+    "seat_bringup.demo_nodes",
 )
 
 

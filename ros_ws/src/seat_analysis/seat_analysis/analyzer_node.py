@@ -55,7 +55,7 @@ from .analysis import AnalysisResult, SeatAnalysis, analysis_settings, check_set
 from .condition import assess
 from .condition.baseline import Baseline, load_baseline
 from .condition.record import not_ready
-from .diagnostics import exposure_status, fmt, result_values
+from .diagnostics import condition_status, exposure_status, fmt, result_values
 from .ingest import STREAMS
 from .node_settings import NODE_SETTINGS, check_node_settings
 from .status import rejections
@@ -570,11 +570,7 @@ class AnalyzerNode(Node):
         if waiting:
             return DiagnosticStatus.OK, "waiting for the first samples on " + " and ".join(waiting)
         level, message, _ = self._analysis.assess(res, self._mixed_publishers())
-        return {
-            "OK": DiagnosticStatus.OK,
-            "WARN": DiagnosticStatus.WARN,
-            "ERROR": DiagnosticStatus.ERROR,
-        }[level], message
+        return _LEVELS[level], message
 
     def diagnostic_values(self, res: AnalysisResult, ages: dict) -> dict:
         """Every metric, report entry and aligner counter (the /diagnostics KeyValues)."""
@@ -618,7 +614,10 @@ class AnalyzerNode(Node):
         main = msg.status[0]
         self._add_status(msg, f"{main.name} exposure", *exposure_status(res))
         if self._baseline is not None:
-            self._add_status(msg, f"{main.name} condition", *self._condition_status())
+            status = condition_status(
+                self._condition, self._condition_wait, self._values_now["condition_period_s"]
+            )
+            self._add_status(msg, f"{main.name} condition", *status)
         self._pub_diag.publish(msg)
 
     @staticmethod
@@ -644,7 +643,7 @@ class AnalyzerNode(Node):
         if self._condition_wait:
             return
         self._condition_job = self._condition_pool.submit(
-            _assess, self._current_result(), record, self._baseline, settings
+            assess.safe_condition, self._current_result(), record, self._baseline, settings
         )
 
     def _collect_condition(self) -> None:
@@ -657,39 +656,9 @@ class AnalyzerNode(Node):
         if self._condition["status"] != "OK":
             self.get_logger().warn("condition: " + "; ".join(self._condition["findings"]))
 
-    def _condition_status(self) -> tuple[str, str, dict]:
-        c = self._condition
-        if c is None:
-            period = self._values_now["condition_period_s"]
-            why = f": {self._condition_wait}" if self._condition_wait else ""
-            return "OK", f"waiting for the first assessment (every {period:g} s){why}", {}
-        values = {
-            "baseline": c["baseline"]["source"],
-            "identification": c["identification"],
-            **{
-                k: c.get(k)
-                for k in ("resonance_shift_pct", "damping_change_pct", "peak_change_pct")
-            },
-            **{f"{k}_estimate": v for k, v in c["estimate"].items()},
-            **{f"{k}_change_pct": v for k, v in c["change_pct"].items()},
-        }
-        message = "; ".join(c["findings"]) or "as the baseline"
-        return c["status"], message, values
-
     def destroy_node(self) -> None:
         self._condition_pool.shutdown(wait=False, cancel_futures=True)
         super().destroy_node()
-
-
-def _assess(result: AnalysisResult, record, baseline: Baseline, settings: dict) -> dict:
-    """The condition JSON of a result and its record (in the worker thread; never raises)."""
-    try:
-        return assess.condition(
-            result, baseline, assess.identify(record, baseline, settings), settings
-        )
-    except Exception as exc:  # a core bug: report it as a doubtful condition
-        why = " ".join(str(exc).split()) or type(exc).__name__
-        return assess.condition(result, baseline, {"error": f"assessment failed: {why}"}, settings)
 
 
 def _make_node() -> AnalyzerNode:

@@ -93,3 +93,22 @@ def exposure_status(res: AnalysisResult) -> tuple[str, str, dict]:
         f"{text}: at or above the exposure {what} value ({a8_value:g} / {vdv_value:g})",
         values,
     )
+
+
+def condition_status(condition: dict | None, wait: str, period_s: float) -> tuple[str, str, dict]:
+    """(OK/WARN, message, values) of the last condition assessment (None: none yet, `wait`
+    saying why when the record cannot be assessed; one every `period_s`).
+    """
+    if condition is None:
+        why = f": {wait}" if wait else ""
+        return "OK", f"waiting for the first assessment (every {period_s:g} s){why}", {}
+    c = condition
+    values = {
+        "baseline": c["baseline"]["source"],
+        "identification": c["identification"],
+        **{k: c.get(k) for k in ("resonance_shift_pct", "damping_change_pct", "peak_change_pct")},
+        **{f"{k}_estimate": v for k, v in c["estimate"].items()},
+        **{f"{k}_change_pct": v for k, v in c["change_pct"].items()},
+    }
+    message = "; ".join(c["findings"]) or "as the baseline"
+    return c["status"], message, values

@@ -115,3 +115,14 @@ def condition(result, baseline: Baseline, identified: dict, settings: dict) -> d
     if unknown:
         doc["notes"] = [f"baseline has no {', '.join(unknown)}"]
     return doc
+
+
+def safe_condition(result, record: Record | None, baseline: Baseline, settings: dict) -> dict:
+    """The condition JSON of a result and its record, identified here (the analyzer's worker
+    thread; never raises: a failure is a doubtful condition).
+    """
+    try:
+        return condition(result, baseline, identify(record, baseline, settings), settings)
+    except Exception as exc:  # a core bug: report it as a doubtful condition
+        why = " ".join(str(exc).split()) or type(exc).__name__
+        return condition(result, baseline, {"error": f"assessment failed: {why}"}, settings)
