@@ -279,22 +279,9 @@ class _Fit:
         return tr / table.transmissibility - 1.0
 
     def solve(self, starts_t, keep=None):
-        best = None
-        for t0 in starts_t:
-            sol = scipy.optimize.least_squares(
-                self.residual,
-                np.clip(t0, self.tlo, self.thi),
-                bounds=(self.tlo, self.thi),
-                x_scale=(self.thi - self.tlo) / 4,
-                diff_step=1e-5,
-                xtol=1e-12,
-                ftol=1e-12,
-                gtol=1e-12,
-                kwargs={"keep": keep},
-            )
-            if best is None or sol.cost < best.cost - 1e-14:
-                best = sol
-        return best
+        return multistart_least_squares(
+            self.residual, starts_t, self.tlo, self.thi, keep, 1e-12, 1e-14, gtol=1e-12
+        )
 
     def to_t(self, p: SeatParams) -> np.ndarray:
         """The free parameters of a seat in the fit's coordinates."""
@@ -381,6 +368,31 @@ def leave_one_out(
         predicted[k] = model_transmissibility(p, t.subset([k]), result.friction)[0]
         seats.append(p)
     return predicted, seats
+
+
+def multistart_least_squares(
+    residual, starts_t, lo, hi, keep, tol: float, margin: float, **options
+):
+    """The best scipy least_squares fit of `residual(t, keep=keep)` in the box [lo, hi] over
+    several starts (a later one replaces the best when its cost is lower by > `margin`);
+    `tol` is xtol and ftol, `options` go to least_squares.
+    """
+    best = None
+    for t0 in starts_t:
+        sol = scipy.optimize.least_squares(
+            residual,
+            np.clip(t0, lo, hi),
+            bounds=(lo, hi),
+            x_scale=(hi - lo) / 4,
+            diff_step=1e-5,
+            xtol=tol,
+            ftol=tol,
+            kwargs={"keep": keep},
+            **options,
+        )
+        if best is None or sol.cost < best.cost - margin:
+            best = sol
+    return best
 
 
 def _round_sig(value: float, digits: int = REPORTED_DIGITS) -> float:

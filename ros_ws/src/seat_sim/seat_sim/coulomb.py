@@ -30,6 +30,12 @@ def _deriv(z1, z2, v1, v2, u, ff, c):
 
 
 @numba.njit(cache=True, fastmath=False)
+def _deriv_along(z1, z2, v1, v2, k, step, u, ff, c):
+    """_deriv at the state moved `step` along the slopes `k` (an RK4 stage)."""
+    return _deriv(z1 + step * k[0], z2 + step * k[1], v1 + step * k[2], v2 + step * k[3], u, ff, c)
+
+
+@numba.njit(cache=True, fastmath=False)
 def _run(u, u_last, state, c, nsub, h):
     """Integrate; state = [z1, z2, v1, v2, zf] is updated in place. Returns X, F_f, F_stop."""
     n = u.shape[0]
@@ -54,27 +60,9 @@ def _run(u, u_last, state, c, nsub, h):
             fcoul = phis * load
             ff = fcoul * zf / zmax
             k1 = _deriv(z1, z2, v1, v2, u0, ff, c)
-            k2 = _deriv(
-                z1 + 0.5 * dt * k1[0],
-                z2 + 0.5 * dt * k1[1],
-                v1 + 0.5 * dt * k1[2],
-                v2 + 0.5 * dt * k1[3],
-                um,
-                ff,
-                c,
-            )
-            k3 = _deriv(
-                z1 + 0.5 * dt * k2[0],
-                z2 + 0.5 * dt * k2[1],
-                v1 + 0.5 * dt * k2[2],
-                v2 + 0.5 * dt * k2[3],
-                um,
-                ff,
-                c,
-            )
-            k4 = _deriv(
-                z1 + dt * k3[0], z2 + dt * k3[1], v1 + dt * k3[2], v2 + dt * k3[3], u1, ff, c
-            )
+            k2 = _deriv_along(z1, z2, v1, v2, k1, 0.5 * dt, um, ff, c)
+            k3 = _deriv_along(z1, z2, v1, v2, k2, 0.5 * dt, um, ff, c)
+            k4 = _deriv_along(z1, z2, v1, v2, k3, dt, u1, ff, c)
             z1n = z1 + dt / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0])
             z2 = z2 + dt / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1])
             v1 = v1 + dt / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2])

@@ -9,11 +9,10 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.optimize
 import scipy.stats.qmc
 
 from . import linearisation, rig
-from .calibration import _round_sig, tie_cushion_damping
+from .calibration import _round_sig, multistart_least_squares, tie_cushion_damping
 from .params import SeatParams
 
 LEVELS = ("min", "medium", "max")
@@ -122,21 +121,9 @@ class _Problem:
         return np.array(out)
 
     def solve(self, starts_t, keep=None):
-        best = None
-        for t0 in starts_t:
-            sol = scipy.optimize.least_squares(
-                self.residual,
-                np.clip(t0, self.lo, self.hi),
-                bounds=(self.lo, self.hi),
-                x_scale=(self.hi - self.lo) / 4,
-                diff_step=1e-5,
-                xtol=1e-10,
-                ftol=1e-10,
-                kwargs={"keep": keep},
-            )
-            if best is None or sol.cost < best.cost - 1e-12:
-                best = sol
-        return best
+        return multistart_least_squares(
+            self.residual, starts_t, self.lo, self.hi, keep, 1e-10, 1e-12
+        )
 
     def latin(self, n: int, seed: int) -> np.ndarray:
         sampler = scipy.stats.qmc.LatinHypercube(d=len(self.lo), seed=seed)

@@ -29,15 +29,7 @@ LEADING = (
 )
 INTERNAL = ("start_ns", "custom_data")  # used to build the row, not columns
 STRINGS = ("bag", "vehicle", "status", "error")
-FLOATS = (
-    "duration_s",
-    "a8_mps2",
-    "vdv_mps175",
-    "seat_value",
-    "resonance_frequency_hz",
-    "peak_transmissibility",
-    "damping_ratio",
-)
+FLOATS = LEADING[LEADING.index("duration_s") :]  # the leading columns measured per bag
 
 
 def _column_type(name: str, values: list):

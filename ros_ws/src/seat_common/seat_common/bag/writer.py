@@ -350,16 +350,9 @@ class BagWriter(BagDirectory):
     also when an exception is propagating (a stopped recorder leaves a complete bag).
     """
 
-    def __init__(
-        self,
-        path: str | Path,
-        storage: str = "mcap",
-        compression: str | None = None,
-        overwrite: bool = False,
-        *,
-        remove_on_error: bool = False,
-    ) -> None:
-        super().__init__(path, storage, compression, overwrite)
+    def __init__(self, *args, remove_on_error: bool = False, **kwargs) -> None:
+        """path, storage, compression, overwrite (and the keywords) as BagDirectory."""
+        super().__init__(*args, **kwargs)
         self.remove_on_error = bool(remove_on_error)
 
     def __enter__(self) -> BagWriter:
@@ -443,29 +436,12 @@ class BagWriter(BagDirectory):
             count += 1
         return count
 
-    def write_imu_series(
-        self,
-        topic: str,
-        stamps_ns: Any,
-        accel_z_mps2: Any,
-        frame_id: str,
-        accel_xy: Any = None,
-        *,
-        add_gravity: bool = True,
-        accel_noise_variance: float = 0.0,
-        qos: Any = None,
-    ) -> int:
-        """Write sensor_msgs/msg/Imu samples (see :func:`records.imu_records`); adds the
-        topic if new (default QoS ``sensor_data``). Returns the number written.
+    def write_imu_series(self, topic: str, *args, qos: Any = None, **kwargs) -> int:
+        """Write sensor_msgs/msg/Imu samples, the arguments after ``topic`` those of
+        :func:`records.imu_records` (stamps_ns, accel_z_mps2, frame_id, accel_xy, ...); adds
+        the topic if new (default QoS ``sensor_data``). Returns the number written.
         """
-        stream = records.imu_records(
-            stamps_ns,
-            accel_z_mps2,
-            frame_id,
-            accel_xy,
-            add_gravity=add_gravity,
-            accel_noise_variance=accel_noise_variance,
-        )
+        stream = records.imu_records(*args, **kwargs)
         self._topic_for(topic, IMU, qos)
         return self.write_records(topic, stream)
 

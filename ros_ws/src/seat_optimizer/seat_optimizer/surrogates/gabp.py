@@ -479,27 +479,23 @@ def train_gabp(
     Yn = _to_pm1(Y[None], y_lo[:, None, :], y_hi[:, None, :])
     # GA in float32 (fitness ranking), BP and the final model in float64
     f32, f64 = torch.float32, torch.float64
-    g0, ga_hist = genetic_search(
-        torch.as_tensor(Xn, dtype=f32),
-        torch.as_tensor(Yn, dtype=f32),
-        torch.as_tensor(masks, dtype=f32),
-        settings,
-        gen,
-        progress,
-        cancel,
-        bounded,
-        None if dec is None else torch.as_tensor(dec.copy(), dtype=f32),
-    )
+
+    def tensors(dtype) -> tuple[list, torch.Tensor | None]:
+        """(X, Y, masks) and the decay as tensors of one stage's precision."""
+        data = [torch.as_tensor(a, dtype=dtype) for a in (Xn, Yn, masks)]
+        return data, None if dec is None else torch.as_tensor(dec.copy(), dtype=dtype)
+
+    data, decay_t = tensors(f32)
+    g0, ga_hist = genetic_search(*data, settings, gen, progress, cancel, bounded, decay_t)
+    data, decay_t = tensors(f64)
     w, bp_hist, val_hist = backpropagate(
         g0.to(f64),
-        torch.as_tensor(Xn, dtype=f64),
-        torch.as_tensor(Yn, dtype=f64),
-        torch.as_tensor(masks, dtype=f64),
+        *data,
         settings,
         progress,
         cancel,
         bounded,
-        None if dec is None else torch.as_tensor(dec.copy(), dtype=f64),
+        decay_t,
         None if val_masks is None else torch.as_tensor(np.atleast_2d(val_masks), dtype=f64),
     )
     return GABPNetworks(
