@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from seat_common import bag as bag_io
-from seat_common import topics
+from seat_common import cli, topics
 from seat_common.cli import CliError, CliParser, StagedOutputs, run_staged
 from seat_common.jsonable import json_text
 from seat_common.settings import parse_overrides
@@ -166,14 +166,7 @@ def settings_from_args(args: argparse.Namespace) -> dict:
         if args.band_low is not None or args.band_high is not None:
             raise CliError("give either --band LO HI or --band-low/--band-high, not both")
         args.band_low, args.band_high = args.band
-    given = _overrides(args.overrides)
-    for dest, name in FLAG_SETTINGS.items():
-        value = getattr(args, dest)
-        if value is None:
-            continue
-        if name in given and given[name] != value:
-            raise CliError(f"{name} is given both as --{dest.replace('_', '-')} and as -p")
-        given[name] = value
+    given = cli.add_flag_values(_overrides(args.overrides), args, FLAG_SETTINGS)
     try:
         return analysis.check_settings(given)
     except ValueError as exc:
@@ -478,9 +471,7 @@ def main(argv: list[str] | None = None) -> int:
         print(summary_text(res, data, settings, args.bag))
         if cond is not None:
             print(condition_text(cond))
-        written = [str(p) for p in targets.values() if p]
-        if written:
-            print(f"  written        {', '.join(written)}")
+        cli.print_written(targets, "  written        ")
     return 0
 
 

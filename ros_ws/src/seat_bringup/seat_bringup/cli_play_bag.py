@@ -178,24 +178,18 @@ def _main(args, ros_args, stop: StopFlag, outputs: StagedOutputs) -> int:
 
 
 def _play(engine: player.Player, plans, classes, args, ros_args, stop, outputs) -> int:
-    import rclpy
     from rclpy.qos import QoSProfile, ReliabilityPolicy
     from rclpy.serialization import deserialize_message, serialize_message
-    from rclpy.signals import SignalHandlerOptions
     from rosgraph_msgs.msg import Clock
+
+    from seat_common.ros import start_cli_node, stop_cli_node
 
     from .record_node import rclpy_qos
 
-    context = rclpy.Context()
     node = None
     try:
         try:
-            rclpy.init(
-                args=[PROG, *ros_args],
-                context=context,
-                signal_handler_options=SignalHandlerOptions.NO,
-            )
-            node = rclpy.create_node(NODE_NAME, context=context, start_parameter_services=False)
+            node = start_cli_node(PROG, ros_args, NODE_NAME)
         except Exception as exc:
             return print_error(PROG, f"cannot start: {exc}")
         pubs = [
@@ -273,8 +267,7 @@ def _play(engine: player.Player, plans, classes, args, ros_args, stop, outputs) 
             time.sleep(0.1)  # best-effort samples still in the transport
     finally:
         if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown(context=context)
+            stop_cli_node(node)
     if result is None:
         return 0
     extra = {"rate": args.rate, "topics": [p.out_topic for p in plans]}

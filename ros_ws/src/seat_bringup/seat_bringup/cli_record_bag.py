@@ -245,30 +245,20 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _record(bag, selection, args, ros_args, stop: StopFlag) -> int:
-    import rclpy
     from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
     from rclpy.parameter import Parameter
-    from rclpy.signals import SignalHandlerOptions
+
+    from seat_common.ros import start_cli_node, stop_cli_node
 
     from .record_node import NODE_NAME, Recorder
 
-    context = rclpy.Context()
     node = None
     failure: str | None = None
     try:
         try:
-            rclpy.init(
-                args=[PROG, *ros_args],
-                context=context,
-                signal_handler_options=SignalHandlerOptions.NO,
-            )
             overrides = [Parameter("use_sim_time", value=True)] if args.use_sim_time else []
-            node = rclpy.create_node(
-                NODE_NAME,
-                context=context,
-                parameter_overrides=overrides,
-                start_parameter_services=False,
-            )
+            node = start_cli_node(PROG, ros_args, NODE_NAME, parameter_overrides=overrides)
+            context = node.context
             rec = Recorder(
                 node,
                 bag,
@@ -311,8 +301,7 @@ def _record(bag, selection, args, ros_args, stop: StopFlag) -> int:
         missing = selection.missing(rec.recorded_topics)
     finally:
         if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown(context=context)
+            stop_cli_node(node)
     if failure is not None:
         return print_error(PROG, failure)
     try:

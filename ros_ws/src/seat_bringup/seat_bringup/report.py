@@ -94,16 +94,24 @@ def constraint_rows(optimization: dict) -> list[dict]:
     return rows
 
 
-def summary_json(
-    before: StageMeasurement,
-    after: StageMeasurement,
-    optimization: dict,
-    timing: dict,
-    bag: str,
-    inputs: tuple[StageMeasurement, StageMeasurement] | None = None,
-    input_label: str = "",
-) -> dict:
-    b, a = before.summary(), after.summary()
+@dataclass
+class DemoRun:
+    """What a demo run gathered: the rig sweeps before and after the optimization, its
+    result, the timing [s], the recorded bag and the floor-input stages (with their label).
+    """
+
+    before: StageMeasurement
+    after: StageMeasurement
+    optimization: dict
+    timing: dict
+    bag: str
+    inputs: tuple[StageMeasurement, StageMeasurement] | None = None
+    input_label: str = ""
+
+
+def summary_json(run: DemoRun) -> dict:
+    optimization = run.optimization
+    b, a = run.before.summary(), run.after.summary()
 
     def change(key):
         return _change(b, a, key)
@@ -128,9 +136,9 @@ def summary_json(
                 "timing_s",
             )
         },
-        "bag": bag,
-        "timing_s": timing,
-        **_input_summary(inputs, input_label),
+        "bag": run.bag,
+        "timing_s": run.timing,
+        **_input_summary(run.inputs, run.input_label),
         "constraints": constraint_rows(optimization),
     }
 
@@ -233,20 +241,12 @@ def plot_pareto(path: Path, optimization: dict) -> None:
         ax.plot([base[xk]], [base[yk]], "ks", label="baseline (default seat)")
     sel = optimization.get("selected") or {}
     if sel.get("simulated"):
-        ax.plot(
-            [sel["simulated"][xk]],
-            [sel["simulated"][yk]],
-            "r*",
-            ms=14,
-            label="selected (simulated)",
-        )
-        ax.plot(
-            [sel["predicted"][xk]],
-            [sel["predicted"][yk]],
-            "rx",
-            ms=9,
-            label="selected (surrogate prediction)",
-        )
+        for key, style, size, what in (
+            ("simulated", "r*", 14, "simulated"),
+            ("predicted", "rx", 9, "surrogate prediction"),
+        ):
+            point = sel[key]
+            ax.plot([point[xk]], [point[yk]], style, ms=size, label=f"selected ({what})")
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.grid(True, alpha=0.3)
@@ -453,34 +453,29 @@ def markdown(summary: dict, images: dict[str, str]) -> str:
     return "\n".join(lines)
 
 
-def write_outputs(
-    out: Path,
-    before: StageMeasurement,
-    after: StageMeasurement,
-    optimization: dict,
-    timing: dict,
-    bag: str,
-    inputs: tuple[StageMeasurement, StageMeasurement] | None = None,
-    input_label: str = "",
-) -> dict:
+def write_outputs(out: Path, *args, **kwargs) -> dict:
+    """summary.json, optimization.json, report.md and the figures in `out` of a demo run
+    (the arguments after `out` those of DemoRun); returns the summary.
+    """
+    run = DemoRun(*args, **kwargs)
     images = {
         "Transmissibility before and after": "transmissibility.png",
         "Pareto front": "pareto_front.png",
         "ISO 2631-1 weighted time histories": "weighted_histories.png",
     }
-    plot_transmissibility(out / images["Transmissibility before and after"], before, after)
-    plot_pareto(out / images["Pareto front"], optimization)
-    stages = list(inputs) if inputs else [before, after]
-    weighted = plot_weighted(out / images["ISO 2631-1 weighted time histories"], bag, stages)
-    summary = summary_json(before, after, optimization, timing, bag, inputs, input_label)
+    plot_transmissibility(out / images["Transmissibility before and after"], run.before, run.after)
+    plot_pareto(out / images["Pareto front"], run.optimization)
+    stages = list(run.inputs) if run.inputs else [run.before, run.after]
+    weighted = plot_weighted(out / images["ISO 2631-1 weighted time histories"], run.bag, stages)
+    summary = summary_json(run)
     summary["recorded_weighted"] = weighted
-    if inputs:
-        travel = suspension_travel(bag, list(inputs))
-        for st in inputs:
+    if run.inputs:
+        travel = suspension_travel(run.bag, list(run.inputs))
+        for st in run.inputs:
             summary[f"{st.name}_travel"] = travel.get(st.name)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=_json_default))
     (out / "optimization.json").write_text(
-        json.dumps(optimization, indent=2, default=_json_default)
+        json.dumps(run.optimization, indent=2, default=_json_default)
     )
     (out / "report.md").write_text(markdown(summary, images))
     return summary

@@ -328,3 +328,24 @@ def run_staged(
             outputs.discard()
 
     return run_cli(prog, run, expected, failed)
+
+
+def print_written(targets: Mapping[str, str | os.PathLike | None], prefix: str) -> None:
+    """Print `prefix` and the paths of the staged outputs asked for, if any were."""
+    written = [str(p) for p in targets.values() if p]
+    if written:
+        print(f"{prefix}{', '.join(written)}")
+
+
+def add_flag_values(values: dict, args: argparse.Namespace, flags: Mapping[str, str]) -> dict:
+    """`values` (from -p) with the settings given as flags (flag dest -> setting name) added;
+    CliError when a flag and -p give one setting different values.
+    """
+    for dest, name in flags.items():
+        value = getattr(args, dest)
+        if value is None:
+            continue
+        if name in values and values[name] != value:
+            raise CliError(f"{name} is given both as --{dest.replace('_', '-')} and as -p")
+        values[name] = value
+    return values

@@ -9,6 +9,7 @@ import argparse
 import sys
 import time
 
+from seat_common import cli
 from seat_common.cli import CliError, CliParser, StagedOutputs, run_staged
 from seat_common.jsonable import json_text
 from seat_common.settings import parse_overrides
@@ -102,15 +103,8 @@ def configure(args: argparse.Namespace) -> OptimizerConfig:
         defaults = default_settings()
         # the file's settings: those it moved off the defaults (they win over --improved)
         values.update({k: v for k, v in file_values.items() if v != defaults[k]})
-    p_values = _overrides(args.overrides)
-    for name in ("seed", "problem", "input"):
-        flag = getattr(args, name)
-        if flag is None:
-            continue
-        if name in p_values and p_values[name] != flag:
-            raise CliError(f"{name} is given both as --{name} and as -p")
-        p_values[name] = flag
-    values.update(p_values)
+    flags = {name: name for name in ("seed", "problem", "input")}
+    values.update(cli.add_flag_values(_overrides(args.overrides), args, flags))
     return OptimizerConfig.from_mapping(values)
 
 
@@ -226,9 +220,7 @@ def main(argv: list[str] | None = None) -> int:
         return rc
     if not args.quiet:
         print(summary_text(result))
-        written = [str(p) for p in targets.values() if p]
-        if written:
-            print(f"{PROG}: written {', '.join(written)}")
+        cli.print_written(targets, f"{PROG}: written ")
     return 0
 
 

@@ -451,20 +451,12 @@ class BagWriter(BagDirectory):
         self._topic_for(topic, FLOAT64, qos)
         return self.write_records(topic, stream)
 
-    def write_joint_states(
-        self,
-        topic: str,
-        stamps_ns: Any,
-        names: Sequence[str],
-        position: Any = None,
-        velocity: Any = None,
-        effort: Any = None,
-        *,
-        frame_id: str = "",
-        qos: Any = None,
-    ) -> int:
-        """Write sensor_msgs/msg/JointState samples (arrays (n, len(names)) or None)."""
-        stream = records.joint_state_records(stamps_ns, names, position, velocity, effort, frame_id)
+    def write_joint_states(self, topic: str, *args, qos: Any = None, **kwargs) -> int:
+        """Write sensor_msgs/msg/JointState samples, the arguments after ``topic`` those of
+        :func:`records.joint_state_records` (stamps_ns, names, position, velocity, effort:
+        arrays (n, len(names)) or None; frame_id); adds the topic if new.
+        """
+        stream = records.joint_state_records(*args, **kwargs)
         self._topic_for(topic, JOINT_STATE, qos)
         return self.write_records(topic, stream)
 

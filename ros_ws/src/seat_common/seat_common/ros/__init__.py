@@ -1,6 +1,7 @@
 """ROS shell helpers shared by every seatvib node (the only seat_common module that imports
 rclpy): parameters declared from SettingSpec tables, integer to double coercion, the
-validate/apply parameter callbacks, diagnostics and the Jazzy main() pattern.
+validate/apply parameter callbacks, diagnostics, the Jazzy main() pattern and the node of a
+command-line tool (record_bag, play_bag).
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ from rclpy.exceptions import InvalidNamespaceException, ParameterException
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
 
 from ..settings import SettingSpec
 
@@ -216,3 +218,30 @@ def watch_parameters(
     node.add_pre_set_parameters_callback(lambda params: coerce_integers(params, double_names))
     node.add_on_set_parameters_callback(validate)
     node.add_post_set_parameters_callback(apply)
+
+
+def start_cli_node(prog: str, ros_args: list[str], node_name: str, **node_kwargs) -> Node:
+    """A command-line tool's node in its own rclpy context, without signal handlers (the
+    tool's StopFlag handles Ctrl-C) or parameter services; the context is shut down again
+    when this raises. `stop_cli_node` ends both.
+    """
+    context = rclpy.Context()
+    try:
+        rclpy.init(
+            args=[prog, *ros_args],
+            context=context,
+            signal_handler_options=SignalHandlerOptions.NO,
+        )
+        return rclpy.create_node(
+            node_name, context=context, start_parameter_services=False, **node_kwargs
+        )
+    except BaseException:
+        rclpy.try_shutdown(context=context)
+        raise
+
+
+def stop_cli_node(node: Node) -> None:
+    """Destroy a node of `start_cli_node` and shut its context down."""
+    context = node.context
+    node.destroy_node()
+    rclpy.try_shutdown(context=context)
