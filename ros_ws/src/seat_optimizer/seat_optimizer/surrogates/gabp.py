@@ -480,23 +480,17 @@ def train_gabp(
     # GA in float32 (fitness ranking), BP and the final model in float64
     f32, f64 = torch.float32, torch.float64
 
-    def tensors(dtype) -> tuple[list, torch.Tensor | None]:
-        """(X, Y, masks) and the decay as tensors of one stage's precision."""
-        data = [torch.as_tensor(a, dtype=dtype) for a in (Xn, Yn, masks)]
-        return data, None if dec is None else torch.as_tensor(dec.copy(), dtype=dtype)
+    def tensors(dtype) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor | None]:
+        """X, Y, masks and the decay as tensors of one stage's precision."""
+        x, y, m = (torch.as_tensor(a, dtype=dtype) for a in (Xn, Yn, masks))
+        return x, y, m, None if dec is None else torch.as_tensor(dec.copy(), dtype=dtype)
 
-    data, decay_t = tensors(f32)
-    g0, ga_hist = genetic_search(*data, settings, gen, progress, cancel, bounded, decay_t)
-    data, decay_t = tensors(f64)
+    x, y, m, d = tensors(f32)
+    g0, ga_hist = genetic_search(x, y, m, settings, gen, progress, cancel, bounded, d)
+    x, y, m, d = tensors(f64)
+    v = None if val_masks is None else torch.as_tensor(np.atleast_2d(val_masks), dtype=f64)
     w, bp_hist, val_hist = backpropagate(
-        g0.to(f64),
-        *data,
-        settings,
-        progress,
-        cancel,
-        bounded,
-        decay_t,
-        None if val_masks is None else torch.as_tensor(np.atleast_2d(val_masks), dtype=f64),
+        g0.to(f64), x, y, m, settings, progress, cancel, bounded, d, v
     )
     return GABPNetworks(
         w,
