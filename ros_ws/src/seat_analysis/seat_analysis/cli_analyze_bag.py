@@ -72,22 +72,19 @@ def _add_topic_flags(p: argparse.ArgumentParser) -> None:
 
 def _add_analysis_flags(p: argparse.ArgumentParser, specs: dict) -> None:
     a = p.add_argument_group("analysis settings (analysis.analysis_settings())")
+
+    def choice_flag(flag: str, what: str) -> None:  # a choice setting of the flag's name
+        spec = specs[flag.removeprefix("--")]
+        a.add_argument(flag, choices=spec.choices, help=f"{what} (default {spec.default})")
+
     a.add_argument(
         "--resolution",
         type=float,
         metavar="HZ",
         help=f"frequency resolution (default {specs['resolution_hz'].default:g})",
     )
-    a.add_argument(
-        "--method",
-        choices=specs["method"].choices,
-        help=f"spectral method (default {specs['method'].default})",
-    )
-    a.add_argument(
-        "--averaging",
-        choices=specs["averaging"].choices,
-        help=f"segment averaging (default {specs['averaging'].default})",
-    )
+    choice_flag("--method", "spectral method")
+    choice_flag("--averaging", "segment averaging")
     a.add_argument(
         "--band",
         type=float,
@@ -98,11 +95,7 @@ def _add_analysis_flags(p: argparse.ArgumentParser, specs: dict) -> None:
     )
     a.add_argument("--band-low", type=float, metavar="HZ", help="lower edge of the band")
     a.add_argument("--band-high", type=float, metavar="HZ", help="upper edge of the band")
-    a.add_argument(
-        "--weighting",
-        choices=specs["weighting"].choices,
-        help=f"ISO 2631-1 weighting (default {specs['weighting'].default})",
-    )
+    choice_flag("--weighting", "ISO 2631-1 weighting")
     a.add_argument(
         "--coherence-threshold",
         type=float,
