@@ -21,7 +21,7 @@ from seat_optimizer.problems.floor_input import is_em_class
 from seat_optimizer.settings import OPTIMIZER_SETTINGS
 from seat_sim import simulation
 
-from . import report
+from . import demo_nodes, report
 from .demo_nodes import (
     NS,
     PROG,
@@ -35,12 +35,12 @@ from .demo_nodes import (
     set_simulator,
     spin_until,
 )
-from .demo_nodes import RETRYABLE as RETRYABLE  # read here by the tests
 
 OPTIMIZER_FRICTION = "coulomb"  # the comfort problem's true model: the friction model
 INPUT_SEED = OPTIMIZER_SETTINGS["input_seed"].default  # the optimizer's EM realisation
 # the optimizer's improved pipeline (GP surrogate with infill rounds), as ROS parameters
 IMPROVED_PIPELINE = PRESETS["improved"]
+RETRYABLE = demo_nodes.RETRYABLE  # the services asked again (the tests read it here)
 RECORD_SLACK_S = 0.05  # analyzer record longer than the stage by more: it held older samples
 PEAK_VALUE = ("peak_transmissibility", "peak transmissibility")  # what a sweep must report
 SEAT_VALUE = ("seat_value", "SEAT")  # what a floor-input stage must report
