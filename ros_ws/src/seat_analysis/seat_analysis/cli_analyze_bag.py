@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from seat_common import bag as bag_io
-from seat_common import topics
+from seat_common import cli, topics
 from seat_common.cli import CliError, CliParser, StagedOutputs, run_staged
 from seat_common.jsonable import json_text
 from seat_common.settings import parse_overrides
@@ -72,22 +72,19 @@ def _add_topic_flags(p: argparse.ArgumentParser) -> None:
 
 def _add_analysis_flags(p: argparse.ArgumentParser, specs: dict) -> None:
     a = p.add_argument_group("analysis settings (analysis.analysis_settings())")
+
+    def choice_flag(flag: str, what: str) -> None:  # a choice setting of the flag's name
+        spec = specs[flag.removeprefix("--")]
+        a.add_argument(flag, choices=spec.choices, help=f"{what} (default {spec.default})")
+
     a.add_argument(
         "--resolution",
         type=float,
         metavar="HZ",
         help=f"frequency resolution (default {specs['resolution_hz'].default:g})",
     )
-    a.add_argument(
-        "--method",
-        choices=specs["method"].choices,
-        help=f"spectral method (default {specs['method'].default})",
-    )
-    a.add_argument(
-        "--averaging",
-        choices=specs["averaging"].choices,
-        help=f"segment averaging (default {specs['averaging'].default})",
-    )
+    choice_flag("--method", "spectral method")
+    choice_flag("--averaging", "segment averaging")
     a.add_argument(
         "--band",
         type=float,
@@ -98,11 +95,7 @@ def _add_analysis_flags(p: argparse.ArgumentParser, specs: dict) -> None:
     )
     a.add_argument("--band-low", type=float, metavar="HZ", help="lower edge of the band")
     a.add_argument("--band-high", type=float, metavar="HZ", help="upper edge of the band")
-    a.add_argument(
-        "--weighting",
-        choices=specs["weighting"].choices,
-        help=f"ISO 2631-1 weighting (default {specs['weighting'].default})",
-    )
+    choice_flag("--weighting", "ISO 2631-1 weighting")
     a.add_argument(
         "--coherence-threshold",
         type=float,
@@ -166,14 +159,7 @@ def settings_from_args(args: argparse.Namespace) -> dict:
         if args.band_low is not None or args.band_high is not None:
             raise CliError("give either --band LO HI or --band-low/--band-high, not both")
         args.band_low, args.band_high = args.band
-    given = _overrides(args.overrides)
-    for dest, name in FLAG_SETTINGS.items():
-        value = getattr(args, dest)
-        if value is None:
-            continue
-        if name in given and given[name] != value:
-            raise CliError(f"{name} is given both as --{dest.replace('_', '-')} and as -p")
-        given[name] = value
+    given = cli.add_flag_values(_overrides(args.overrides), args, FLAG_SETTINGS)
     try:
         return analysis.check_settings(given)
     except ValueError as exc:
@@ -478,9 +464,7 @@ def main(argv: list[str] | None = None) -> int:
         print(summary_text(res, data, settings, args.bag))
         if cond is not None:
             print(condition_text(cond))
-        written = [str(p) for p in targets.values() if p]
-        if written:
-            print(f"  written        {', '.join(written)}")
+        cli.print_written(targets, "  written        ")
     return 0
 
 
