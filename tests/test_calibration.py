@@ -170,6 +170,7 @@ def test_fit_recovers_a_known_seat_from_its_table():
     assert res.max_error_pct < 0.1
 
 
+@pytest.mark.slow  # a whole fit: kept out of `make test-fast`
 def test_fit_recovers_a_friction_seat_from_simulated_dwells():
     """A friction seat's Table-1-style table from time-domain dwells: the fit (harmonic
     balance) recovers K1, C1 and mu, and leave-one-out predicts every point.
@@ -257,6 +258,7 @@ def test_table2_numbers_in_the_docs_are_recomputed():
     assert tr_err < 0.079 and f_err < 0.074  # the paper's own Table 2 errors
 
 
+@pytest.mark.slow  # a whole fit: kept out of `make test-fast`
 def test_table2_fit_is_one_seat_and_refuses_nothing_silently():
     rows = TABLES["table2_seat_conditions"]["rows"]
     res = table2.fit_table2(SeatParams(), rows, starts=1, rig_duration_s=None)

@@ -233,6 +233,7 @@ def test_judge_names_each_doubt():
     assert judge(ctx, good, ok, np.array([[-1.1, 0.9]]), 12, [False, True]) == []
 
 
+@pytest.mark.slow  # a whole fit: kept out of `make test-fast`
 def test_result_puts_out_of_sample_r2_next_to_train_r2():
     small = {
         "samples": 14,
