@@ -144,6 +144,10 @@ def run_node(
 
 
 def _run_node(node_name, make_node, args, executor_factory) -> int:
+    # rclpy's handler (installed by init) shuts the context down on SIGINT/SIGTERM and then
+    # calls this one: no KeyboardInterrupt thrown into whatever runs (a Task half built by
+    # it printed "Exception ignored ... Future.__del__" at exit); the spin ends by shutdown
+    signal.signal(signal.SIGINT, _stop_requested)
     rclpy.init(args=args)
     node = None
     try:
@@ -170,6 +174,10 @@ def _run_node(node_name, make_node, args, executor_factory) -> int:
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def _stop_requested(signum, frame) -> None:
+    """SIGINT: rclpy's own handler has shut the context down; nothing more to do here."""
 
 
 def _ignore_stop_signals() -> None:
