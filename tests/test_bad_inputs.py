@@ -458,8 +458,10 @@ def _stop(procs):
 
 LIVE_CASES = [
     # name, bags played at once, level (2 ERROR, 1 WARN), words of the status
-    ("every_floor_sample_nan", ["nan_floor"], 2, "floor samples rejected"),
-    ("two_publishers_on_each_topic", ["clean", "clean"], 1, "samples of several publishers"),
+    # the first seconds say "N of M floor samples rejected", later "every sample on
+    # <floor topic> (floor stream) rejected for T s": a loaded probe may see only the later
+    ("every_floor_sample_nan", ["nan_floor"], 2, ("floor", "rejected")),
+    ("two_publishers_on_each_topic", ["clean", "clean"], 1, ("samples of several publishers",)),
 ]
 
 
@@ -471,7 +473,9 @@ def test_live_analyzer_never_says_ok_about_bad_input(name, played, level, words,
     procs = [_play(bags[b], ns) for b in played]
     try:
         _, _message = probe.wait(
-            lambda lv, m: lv == level and words in m, 90.0, f"level {level} with '{words}'"
+            lambda lv, m: lv == level and all(w in m for w in words),
+            90.0,
+            f"level {level} with {words}",
         )
         assert not any(lv == 0 and "rejected" in m for lv, m in probe.seen)
     finally:

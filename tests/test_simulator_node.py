@@ -165,11 +165,15 @@ def test_samples_are_stamped_one_period_apart_and_paced_by_the_clock(sim):
         steps = np.diff(stamps)
         assert np.all(steps % PERIOD_NS == 0)  # exactly k / rate apart
         assert np.mean(steps == PERIOD_NS) > 0.99  # (best effort: a rare loss is a gap)
-        # the stamps advance with the clock (also over a skip-ahead of an overloaded node)
+        # the stamps advance with the clock (also over a skip-ahead of an overloaded node):
+        # the latency's lower envelope stays put; delays (a starved probe's burst) only
+        # raise it, so the minimum over each third of the window is what is compared
         received = np.array([data[key][t][3] for t in stamps])
-        assert (stamps[-1] - stamps[0]) / 1e9 == pytest.approx(
-            (received[-1] - received[0]) / 1e9, rel=0.03, abs=0.05
-        )
+        latency = (received - stamps) / 1e9
+        thirds = np.array_split(latency, 3)
+        span_s = (stamps[-1] - stamps[0]) / 1e9
+        assert latency.min() > -0.05  # never stamped ahead of the clock
+        assert abs(thirds[-1].min() - thirds[0].min()) < 0.03 * span_s + 0.05
         # every sample due is published, unless the node reports skipping ahead
         missing = int(np.sum(steps // PERIOD_NS - 1))
         if missing > 0.01 * len(stamps):
