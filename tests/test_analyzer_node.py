@@ -19,19 +19,20 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from background_node import BackgroundNode
 from builtin_interfaces.msg import Time
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import AccelStamped
-from node_processes import GraphProbe, start_node, stop_node
+from node_processes import GraphProbe, call_service, start_node, stop_node
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import ParameterType, ParameterValue
 from rcl_interfaces.srv import GetParameters, SetParameters
-from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rclpy.qos import QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
-from waiting import wait_quiet
+from waiting import wait_quiet, wait_until
 
 from seat_sim import model
 from seat_sim.params import SeatParams
@@ -577,3 +578,48 @@ def test_bad_startup_parameter_exits_with_one_line():
     lines = proc.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith("analyzer: error: ")
     assert "resolution_hz" in lines[0]
+
+
+def test_input_subscriptions_take_the_reliability_override():
+    """Best effort by default; `qos_overrides.<topic>.subscription.reliability:=reliable`
+    makes the input subscriptions reliable (the demo's lossless set-up), also after a
+    live `qos_depth` change re-subscribes them.
+    """
+    ns = f"/qos{time.monotonic_ns() % 100000}"
+    floor, seat = f"{ns}/floor/imu", f"{ns}/seat/imu"
+    proc = start_node(
+        ANALYZER,
+        "-r", f"__ns:={ns}",
+        "-p", "seat_topic:=seat/imu",
+        "-p", f"qos_overrides.{floor}.subscription.reliability:=reliable",
+    )  # fmt: skip
+    bg = BackgroundNode(f"qos_probe_{ns.strip('/')}")
+    bg.start()
+    try:
+
+        def reliability(topic):
+            infos = bg.node.get_subscriptions_info_by_topic(topic)
+            return infos[0].qos_profile.reliability if len(infos) == 1 else None
+
+        def both_seen():
+            return reliability(floor) is not None and reliability(seat) is not None
+
+        wait_until(both_seen, 60.0, "the analyzer's two input subscriptions")
+        assert reliability(floor) == ReliabilityPolicy.RELIABLE
+        assert reliability(seat) == ReliabilityPolicy.BEST_EFFORT
+        request = SetParameters.Request(
+            parameters=[
+                ParameterMsg(
+                    name="qos_depth",
+                    value=ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=4000),
+                )
+            ]
+        )
+        answer = call_service(bg.node, SetParameters, f"{ns}/analyzer/set_parameters", request)
+        assert answer.results[0].successful, answer.results[0].reason
+        wait_until(both_seen, 30.0, "the re-made input subscriptions")
+        assert reliability(floor) == ReliabilityPolicy.RELIABLE
+    finally:
+        bg.close()
+        rc, out = stop_node(proc)
+    assert rc == 0, out

@@ -25,7 +25,8 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile, qos_profile_sensor_data
+from rclpy.qos import DurabilityPolicy, QoSPolicyKind, QoSProfile, qos_profile_sensor_data
+from rclpy.qos_overriding_options import QoSOverridingOptions
 from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension, String
 from std_srvs.srv import Trigger
@@ -266,17 +267,23 @@ class AnalyzerNode(Node):
         v = self._values_now
         msg_type, field = MESSAGE_TYPES[v["message_type"]]
         value_of = attrgetter(f"{field}.{v['axis']}")
-        qos = self._input_qos()
-        self._subs = {
-            stream: self.create_subscription(
-                msg_type, self._topic(stream), self._input_callback(stream, value_of), qos
+        # best effort unless qos_overrides.<topic>.subscription.reliability says reliable
+        # (read-only, from the command line): depth stays `qos_depth`
+        overrides = QoSOverridingOptions(policy_kinds=(QoSPolicyKind.RELIABILITY,))
+
+        def subscribe(topic: str, callback: Callable):
+            return self.create_subscription(
+                msg_type, topic, callback, self._input_qos(), qos_overriding_options=overrides
             )
+
+        self._subs = {
+            stream: subscribe(self._topic(stream), self._input_callback(stream, value_of))
             for stream in STREAMS
             if not (stream == "seat" and self._analysis.wants_horizontal)
         }
         if self._analysis.wants_horizontal:  # exposure_axes xyz: the seat's x, y as well
-            self._subs["seat"] = self.create_subscription(
-                msg_type, self._topic("seat"), self._seat_xyz_callback(attrgetter(field)), qos
+            self._subs["seat"] = subscribe(
+                self._topic("seat"), self._seat_xyz_callback(attrgetter(field))
             )
 
     def _input_callback(self, stream: str, value_of: Callable) -> Callable:

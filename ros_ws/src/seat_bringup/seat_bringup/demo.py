@@ -327,8 +327,8 @@ def run(args, out: Path) -> int:
         "realtime:=false",
         "-p",
         f"speed_factor:={args.speed}",
-        # the measured streams reliable (the analyzer's best-effort subscription still
-        # matches): the recorder gets every sample back from DDS on a loaded machine
+        # the measured streams reliable: the recorder and the analyzer (its subscriptions
+        # made reliable below) get every sample back from DDS on a loaded machine
         *(
             arg
             for topic in (topics.FLOOR_TOPIC, topics.CUSHION_TOPIC, topics.JOINTS_TOPIC)
@@ -344,7 +344,12 @@ def run(args, out: Path) -> int:
             flush=True,
         )
         procs.start("simulator", ["simulator", "--ros-args", *sim_params])
-        procs.start("analyzer", ["analyzer", "--ros-args", "-p", "use_sim_time:=true"])
+        reliable = (
+            arg
+            for topic in (topics.FLOOR_TOPIC, topics.CUSHION_TOPIC)
+            for arg in ("-p", f"qos_overrides.{NS}/{topic}.subscription.reliability:=reliable")
+        )
+        procs.start("analyzer", ["analyzer", "--ros-args", "-p", "use_sim_time:=true", *reliable])
         opt_values = {"input": args.input_stage["params"].get("replay_bag", args.input)}
         if not args.paper_pipeline:
             opt_values.update(IMPROVED_PIPELINE)
