@@ -25,11 +25,15 @@ lint: setup
 	@$(BIN)/ruff format --check ros_ws tests bench tools
 	@$(BIN)/mypy
 
+# two pytest-xdist workers (a module is one unit, tests/conftest.py); WORKERS=0 runs serially
+WORKERS ?= 2
+PYTEST_N = $(if $(filter 0,$(WORKERS)),,-n $(WORKERS) --dist loadgroup)
+
 test: lint
-	@$(BIN)/python -m pytest tests
+	@$(BIN)/python -m pytest tests $(PYTEST_N)
 
 test-fast: setup
-	@$(BIN)/python -m pytest tests -m unit -q
+	@$(BIN)/python -m pytest tests -m unit -q $(PYTEST_N)
 
 bench: setup
 	@for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done

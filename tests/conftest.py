@@ -11,7 +11,21 @@ from pathlib import Path
 
 import pytest
 
-os.environ["ROS_DOMAIN_ID"] = os.environ.get("SEATVIB_TEST_DOMAIN_ID", str(1 + os.getpid() % 100))
+
+def _domain_id() -> str:
+    """1..100: from SEATVIB_TEST_DOMAIN_ID or this run's id, plus the xdist worker's index
+    (`make test` runs two workers: each its own DDS domain).
+    """
+    worker = os.environ.get("PYTEST_XDIST_WORKER", "")  # gw0, gw1, ... (unset: no xdist)
+    index = int(worker[2:]) if worker.startswith("gw") and worker[2:].isdigit() else 0
+    run = os.environ.get("PYTEST_XDIST_TESTRUNUID")  # shared by the workers of one run
+    base = int(os.environ.get("SEATVIB_TEST_DOMAIN_ID", "0")) - 1
+    if base < 0:
+        base = int(run[:8], 16) if run else os.getpid()
+    return str(1 + (base + index) % 100)
+
+
+os.environ["ROS_DOMAIN_ID"] = _domain_id()
 os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
 os.environ.setdefault("MPLBACKEND", "Agg")
@@ -23,6 +37,8 @@ if str(VENV_BIN) not in os.environ.get("PATH", "").split(os.pathsep):
 sys.path.insert(0, str(REPO / "tests"))
 
 TIERS = ("unit", "ros", "slow")
+# modules that run `colcon build` of ros_ws/src: one xdist worker runs them one after another
+COLCON_GROUP = ("test_workspace", "test_ros_install")
 
 
 @pytest.hookimpl(tryfirst=True)
@@ -53,3 +69,28 @@ def pytest_collection_modifyitems(config, items):
             node.own_markers[:] = [m for m in node.own_markers if m.name not in TIERS]
         if not any(m.name == tier for m in item.own_markers):
             item.add_marker(tier)
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        _schedule_for_xdist(items, tiers)
+
+
+def _schedule_for_xdist(items, tiers) -> None:
+    """Under `pytest -n N --dist loadgroup`: a module is one work unit (its module fixtures
+    are made once; the colcon modules share one), and the modules with the slowest tier go
+    first, so the long ones do not end the run on one worker while the other idles.
+    """
+    rank = {"slow": 0, "ros": 1, "unit": 2}
+    module_rank: dict[str, int] = {}
+    for item in items:
+        name = item.module.__name__ if item.module else item.nodeid
+        group = "colcon" if name in COLCON_GROUP else name
+        if not any(m.name == "xdist_group" for m in item.iter_markers()):
+            item.add_marker(pytest.mark.xdist_group(group))
+        module_rank[group] = min(module_rank.get(group, 2), rank[tiers[item]])
+    order = {id(item): n for n, item in enumerate(items)}
+
+    def key(item):
+        marks = [m for m in item.iter_markers() if m.name == "xdist_group"]
+        group = marks[0].args[0] if marks and marks[0].args else item.nodeid
+        return (module_rank.get(group, 2), order[id(item)])
+
+    items.sort(key=key)

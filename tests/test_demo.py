@@ -12,10 +12,10 @@ from seat_sim.params import SeatParams
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(1800)]
 
 
-def run_demo(tmp_path, *extra, timeout=1500):
+def run_demo(tmp_path, *extra, sweep_s=40, input_s=60, timeout=1500):
     return subprocess.run(
-        ["demo", "--output", str(tmp_path), "--sweep-duration", "40", "--input-duration", "60"]
-        + ["--optimize-timeout", "1200"]
+        ["demo", "--output", str(tmp_path), "--sweep-duration", str(sweep_s)]
+        + ["--input-duration", str(input_s), "--optimize-timeout", "1200"]
         + ["--quiet", *extra],
         capture_output=True,
         text=True,
@@ -85,7 +85,8 @@ def test_demo_recorded_bag_holds_both_sweeps(demo_run):
 
 
 def test_demo_fails_clearly_when_a_service_does_not_answer(tmp_path):
-    done = run_demo(tmp_path, "--optimize-timeout", "0.01")
+    # the shortest stages the demo takes: the optimizer is asked after them
+    done = run_demo(tmp_path, "--optimize-timeout", "0.01", sweep_s=20, input_s=20)
     assert done.returncode == 1
     last = done.stderr.strip().splitlines()[-1]
     assert last.startswith("demo: error:") and "did not answer in time" in last
