@@ -329,6 +329,7 @@ def test_decision_rules_on_a_known_front():
         fronts.select(F, "improve")
 
 
+@pytest.mark.slow  # paper_run: the paper's whole configuration, ~7 s on an idle core
 def test_auto_decision_is_the_problems_own_rule(paper_run):
     from seat_optimizer.problems import PROBLEMS
 
@@ -483,6 +484,7 @@ def test_cancel_stops_within_one_generation():
     assert (err.value.stage, err.value.generation) == ("ga", 2)
 
 
+@pytest.mark.slow  # paper_run (shared with the test above)
 def test_paper_configuration_on_the_linear_model(paper_run):
     res = paper_run
     for key in (

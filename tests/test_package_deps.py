@@ -4,6 +4,7 @@ documented in docs/ros_install.md instead.
 """
 
 import ast
+import functools
 import re
 import sys
 import xml.etree.ElementTree as ET
@@ -51,7 +52,8 @@ DOCUMENTED = {
 }  # pip: docs/ros_install.md
 
 
-def imports(pkg: str) -> set[str]:
+@functools.cache  # parsed once for all the tests of this module
+def imports(pkg: str) -> frozenset[str]:
     """Top-level modules imported by a package's modules and launch files (not stdlib)."""
     files = [*(SRC / pkg / pkg).rglob("*.py"), *(SRC / pkg).glob("launch/*.py")]
     found = set()
@@ -61,7 +63,7 @@ def imports(pkg: str) -> set[str]:
                 found |= {a.name.split(".")[0] for a in node.names}
             elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
                 found.add(node.module.split(".")[0])
-    return {m for m in found if m not in sys.stdlib_module_names and m != pkg}
+    return frozenset(m for m in found if m not in sys.stdlib_module_names and m != pkg)
 
 
 def dependencies(pkg: str) -> set[str]:
