@@ -6,6 +6,7 @@ and limit values and the exposure time that reaches them, at the analyze_bag JSO
 
 from __future__ import annotations
 
+import functools
 import math
 
 from seat_common.settings import SettingSpec
@@ -46,132 +47,174 @@ VDV_LIMIT = SettingSpec(
 VALUES = (A8_ACTION, A8_LIMIT, VDV_ACTION, VDV_LIMIT)
 
 
-@metric(
+def _exposure(name, unit, description, key, label, fmt=".4g", settings=()):
+    """Decorator: a pair metric at ``exposure.<key>`` of the analyze_bag JSON."""
+    return metric(
+        name,
+        unit,
+        description,
+        "pair",
+        json_key=f"exposure.{key}",
+        label=label,
+        fmt=fmt,
+        settings=settings,
+    )
+
+
+def _of_dominant(kind: str, missing: float | str | None = math.nan):
+    """Decorator: compute from (axis, values) of the axis with the highest `kind` ("aw" or
+    "vdv"; exposure.dominant); `missing` without a weighted axis.
+    """
+
+    def wrap(fn):
+        @functools.wraps(fn)
+        def compute(result, settings):
+            top = ex.dominant(result, kind)
+            return missing if top is None else fn(*top, settings)
+
+        return compute
+
+    return wrap
+
+
+@_exposure(
     "daily_exposure_h",
     "h",
     "daily exposure duration T the exposure values are computed for",
-    "pair",
-    json_key="exposure.daily_exposure_h",
-    label="exposure T",
-    fmt=".4g",
+    "daily_exposure_h",
+    "exposure T",
     settings=(DAILY_EXPOSURE_H,),
 )
 def daily_exposure_h(result, settings) -> float:
     return float(settings["daily_exposure_h"])
 
 
-@metric(
+@_exposure(
     "a8",
     "m/s^2",
     "daily exposure A(8) = k a_w sqrt(T / 8 h), highest axis (ISO 2631-1 Annex B.2)",
-    "pair",
-    json_key="exposure.a8_mps2",
-    label="A(8)",
-    fmt=".4f",
+    "a8_mps2",
+    "A(8)",
+    ".4f",
 )
-def a8(result, settings) -> float:
-    top = ex.dominant(result, "aw")
-    return math.nan if top is None else ex.a8(top[1]["aw"], settings["daily_exposure_h"])
+@_of_dominant("aw")
+def a8(axis, v, settings) -> float:
+    return ex.a8(v["aw"], settings["daily_exposure_h"])
 
 
-@metric(
+@_exposure(
     "a8_axis",
     "-",
     "the axis giving A(8) (z, x or y; n/a without a weighted axis)",
-    "pair",
-    json_key="exposure.a8_axis",
-    label="A(8) axis",
+    "a8_axis",
+    "A(8) axis",
 )
-def a8_axis(result, settings) -> str | None:
-    top = ex.dominant(result, "aw")
-    return None if top is None else top[0]
+@_of_dominant("aw", missing=None)
+def a8_axis(axis, v, settings) -> str:
+    return axis
 
 
-@metric(
+@_exposure(
     "vdv_measured",
     "m/s^1.75",
     "k VDV of the measured record, highest axis (ISO 2631-1 Eq. 8)",
-    "pair",
-    json_key="exposure.vdv_measured_mps175",
-    label="VDV measured",
-    fmt=".3f",
+    "vdv_measured_mps175",
+    "VDV measured",
+    ".3f",
 )
-def vdv_measured(result, settings) -> float:
-    top = ex.dominant(result, "vdv")
-    return math.nan if top is None else top[1]["vdv"]
+@_of_dominant("vdv")
+def vdv_measured(axis, v, settings) -> float:
+    return v["vdv"]
 
 
-@metric(
+@_exposure(
     "measured_exposure_s",
     "s",
     "duration of the weighted record the exposure is measured over",
-    "pair",
-    json_key="exposure.measured_s",
-    label="measured",
-    fmt=".6g",
+    "measured_s",
+    "measured",
+    ".6g",
 )
-def measured_exposure_s(result, settings) -> float:
-    top = ex.dominant(result, "vdv")
-    return math.nan if top is None else top[1]["measured_s"]
+@_of_dominant("vdv")
+def measured_exposure_s(axis, v, settings) -> float:
+    return v["measured_s"]
 
 
-@metric(
+@_exposure(
     "vdv_day",
     "m/s^1.75",
     "daily VDV = VDV_meas (T / T_meas)^(1/4), highest axis (ISO 2631-1 Annex B.3)",
-    "pair",
-    json_key="exposure.vdv_mps175",
-    label="VDV daily",
-    fmt=".3f",
+    "vdv_mps175",
+    "VDV daily",
+    ".3f",
 )
-def vdv_day(result, settings) -> float:
-    top = ex.dominant(result, "vdv")
-    if top is None:
-        return math.nan
-    v = top[1]
+@_of_dominant("vdv")
+def vdv_day(axis, v, settings) -> float:
     return ex.vdv_day(v["vdv"], v["measured_s"], settings["daily_exposure_h"])
 
 
-def _exceeded(result, settings, a8_value: str, vdv_value: str) -> bool | None:
-    a, v = result.a8, result.vdv_day
-    if not (math.isfinite(a) and math.isfinite(v)):
-        return None
-    return bool(a >= settings[a8_value] or v >= settings[vdv_value])
-
-
-@metric(
-    "eav_exceeded",
-    "-",
-    "A(8) or the daily VDV at or above its exposure action value",
-    "pair",
-    json_key="exposure.eav_exceeded",
-    label="EAV exceeded",
-    settings=(A8_ACTION, VDV_ACTION),
+# the two levels of the Directive: name, article, abbreviation, the A(8) and VDV values
+LEVELS = (
+    ("action", "an", "EAV", A8_ACTION, VDV_ACTION),
+    ("limit", "a", "ELV", A8_LIMIT, VDV_LIMIT),
 )
-def eav_exceeded(result, settings) -> bool | None:
-    return _exceeded(result, settings, "a8_action_mps2", "vdv_action_mps175")
 
 
-@metric(
-    "elv_exceeded",
-    "-",
-    "A(8) or the daily VDV at or above its exposure limit value",
-    "pair",
-    json_key="exposure.elv_exceeded",
-    label="ELV exceeded",
-    settings=(A8_LIMIT, VDV_LIMIT),
-)
-def elv_exceeded(result, settings) -> bool | None:
-    return _exceeded(result, settings, "a8_limit_mps2", "vdv_limit_mps175")
+def _exceeded_metric(level: str, abbr: str, a8_value: SettingSpec, vdv_value: SettingSpec):
+    def compute(result, settings) -> bool | None:
+        a, v = result.a8, result.vdv_day
+        if not (math.isfinite(a) and math.isfinite(v)):
+            return None
+        return bool(a >= settings[a8_value.name] or v >= settings[vdv_value.name])
+
+    name = f"{abbr.lower()}_exceeded"
+    return Metric(
+        name,
+        "-",
+        f"A(8) or the daily VDV at or above its exposure {level} value",
+        "pair",
+        compute,
+        json_key=f"exposure.{name}",
+        label=f"{abbr} exceeded",
+        settings=(a8_value, vdv_value),
+    )
 
 
-@metric(
+def _hours_to_metric(level: str, article: str, a8_value: SettingSpec, vdv_value: SettingSpec):
+    def compute(result, settings) -> float:
+        """The shorter daily exposure reaching either value at the current level [h]."""
+        axes = ex.axis_values(result)
+        if not axes:
+            return math.nan
+        a8_limit, vdv_limit = settings[a8_value.name], settings[vdv_value.name]
+        times = [ex.hours_to_a8(v["aw"], a8_limit) for v in axes.values()]
+        times += [ex.hours_to_vdv(v["vdv"], v["measured_s"], vdv_limit) for v in axes.values()]
+        return min(times)
+
+    name = f"time_to_{level}_h"
+    return Metric(
+        name,
+        "h",
+        f"daily exposure time at the current level that reaches {article} {level} value "
+        "(A(8) or VDV)",
+        "pair",
+        compute,
+        json_key=f"exposure.{name}",
+        label=f"to {level}",
+        fmt=".4g",
+    )
+
+
+for _level, _article, _abbr, _a8, _vdv in LEVELS:
+    register(_exceeded_metric(_level, _abbr, _a8, _vdv))
+
+
+@_exposure(
     "exposure_status",
     "-",
     "OK below the action values, WARN at an action value, ERROR at a limit value",
-    "pair",
-    json_key="exposure.status",
-    label="exposure",
+    "status",
+    "exposure",
 )
 def exposure_status(result, settings) -> str | None:
     if result.elv_exceeded is None:
@@ -179,42 +222,8 @@ def exposure_status(result, settings) -> str | None:
     return "ERROR" if result.elv_exceeded else "WARN" if result.eav_exceeded else "OK"
 
 
-def _hours_to(result, settings, a8_value: str, vdv_value: str) -> float:
-    """The shorter daily exposure reaching either value at the current level [h]."""
-    axes = ex.axis_values(result)
-    if not axes:
-        return math.nan
-    times = [ex.hours_to_a8(v["aw"], settings[a8_value]) for v in axes.values()]
-    times += [
-        ex.hours_to_vdv(v["vdv"], v["measured_s"], settings[vdv_value]) for v in axes.values()
-    ]
-    return min(times)
-
-
-@metric(
-    "time_to_action_h",
-    "h",
-    "daily exposure time at the current level that reaches an action value (A(8) or VDV)",
-    "pair",
-    json_key="exposure.time_to_action_h",
-    label="to action",
-    fmt=".4g",
-)
-def time_to_action_h(result, settings) -> float:
-    return _hours_to(result, settings, "a8_action_mps2", "vdv_action_mps175")
-
-
-@metric(
-    "time_to_limit_h",
-    "h",
-    "daily exposure time at the current level that reaches a limit value (A(8) or VDV)",
-    "pair",
-    json_key="exposure.time_to_limit_h",
-    label="to limit",
-    fmt=".4g",
-)
-def time_to_limit_h(result, settings) -> float:
-    return _hours_to(result, settings, "a8_limit_mps2", "vdv_limit_mps175")
+for _level, _article, _abbr, _a8, _vdv in LEVELS:
+    register(_hours_to_metric(_level, _article, _a8, _vdv))
 
 
 def _axis_metric(axis: str, key: str, unit: str, what: str) -> Metric:
