@@ -10,6 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from seat_common import figures
+from seat_common.figures import agg_figure
+
 from . import analysis, comfort
 
 __all__ = [
@@ -230,14 +233,10 @@ def analysis_figure(
     """The three-panel figure (matplotlib Figure, Agg canvas). ``settings`` supplies the band
     and the coherence threshold (analysis.check_settings fills in defaults).
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
     s = analysis.check_settings(settings or {})
     band = (s["band_low_hz"], s["band_high_hz"])
     n = 3 if hist is not None else 2
-    fig = Figure(figsize=(10, 3.6 * n), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = agg_figure((10, 3.6 * n))
     axes = fig.subplots(n, 1)
     plot_transmissibility(axes[0], result, band, s["coherence_threshold"])
     plot_coherence(axes[1], result, s["coherence_threshold"])
@@ -250,4 +249,4 @@ def analysis_figure(
 
 def save_png(fig, path) -> None:
     """Write ``fig`` as PNG to ``path`` (format fixed, whatever the file name)."""
-    fig.savefig(path, format="png", dpi=100)
+    figures.save_png(fig, path, dpi=100)

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from seat_common import figures
+from seat_common.figures import agg_figure
 from seat_sim import model
 
 from .config import OptimizerConfig
@@ -139,12 +141,7 @@ def plot_transmissibility(ax, result: dict) -> None:
 
 def optimization_figure(result: dict, title: str | None = None):
     """The two-panel figure of a result (a matplotlib Figure, not attached to pyplot)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(12, 4.8))
+    fig = agg_figure((12, 4.8), layout=None)
     ax1, ax2 = fig.subplots(1, 2)
     plot_objectives(ax1, result)
     cfg = result.get("config") or {}
@@ -161,4 +158,5 @@ def optimization_figure(result: dict, title: str | None = None):
 
 
 def save_png(fig, path) -> None:
-    fig.savefig(path, format="png", dpi=110)
+    """Write ``fig`` as PNG to ``path`` (format fixed, whatever the file name)."""
+    figures.save_png(fig, path, dpi=110)

@@ -7,16 +7,14 @@ from __future__ import annotations
 
 import math
 
+from seat_common.figures import agg_figure
+
 from .drift import QUANTITIES, VehicleDrift
 from .report import A8_ACTION, A8_LIMIT, VDV_ACTION, VDV_LIMIT
 
 
 def _figure(n: int, width: float = 10.0):
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(width, 3.2 * n), layout="constrained")
-    FigureCanvasAgg(fig)
+    fig = agg_figure((width, 3.2 * n))
     return fig, fig.subplots(n, 1, squeeze=False)[:, 0]
 
 
