@@ -21,26 +21,36 @@ from .common import SEED
 from .noise import ShapedNoise
 from .registry import register
 
+_BAND_HZ = (0.89, 11.22)  # the nominal band of every class but EM5
+
+
+def _em(hp_order, hp_fc_hz, lp_order, lp_fc_hz, gp, band_rms_mps2, band_hz=_BAND_HZ) -> dict:
+    """One class: Butterworth high- and low-pass (order, corner [Hz]), Gp [(m/s^2)^2/Hz] and
+    the nominal r.m.s. [m/s^2] over its band [Hz].
+    """
+    return {
+        "hp_order": hp_order,
+        "hp_fc_hz": hp_fc_hz,
+        "lp_order": lp_order,
+        "lp_fc_hz": lp_fc_hz,
+        "gp": gp,
+        "band_rms_mps2": band_rms_mps2,
+        "band_hz": band_hz,
+    }
+
+
 ISO7096_CLASSES: dict[str, dict] = {
-    "EM1": {"hp_order": 4, "hp_fc_hz": 1.5, "lp_order": 4, "lp_fc_hz": 2.5, "gp": 2.82,
-            "band_rms_mps2": 1.71, "band_hz": (0.89, 11.22)},
-    "EM2": {"hp_order": 4, "hp_fc_hz": 1.5, "lp_order": 4, "lp_fc_hz": 3.0, "gp": 2.72,
-            "band_rms_mps2": 2.05, "band_hz": (0.89, 11.22)},
-    "EM3": {"hp_order": 4, "hp_fc_hz": 1.5, "lp_order": 4, "lp_fc_hz": 3.0, "gp": 1.93,
-            "band_rms_mps2": 1.73, "band_hz": (0.89, 11.22)},
-    "EM4": {"hp_order": 4, "hp_fc_hz": 1.5, "lp_order": 4, "lp_fc_hz": 3.0, "gp": 0.60,
-            "band_rms_mps2": 0.96, "band_hz": (0.89, 11.22)},
-    "EM5": {"hp_order": 4, "hp_fc_hz": 1.5, "lp_order": 1, "lp_fc_hz": 3.5, "gp": 1.11,
-            "band_rms_mps2": 1.94, "band_hz": (0.89, 17.78)},
-    "EM6": {"hp_order": 2, "hp_fc_hz": 6.5, "lp_order": 2, "lp_fc_hz": 9.0, "gp": 0.79,
-            "band_rms_mps2": 1.65, "band_hz": (0.89, 11.22)},
+    #          HP order, fc  LP order, fc  Gp    band r.m.s.
+    "EM1": _em(4, 1.5,       4, 2.5,       2.82, 1.71),
+    "EM2": _em(4, 1.5,       4, 3.0,       2.72, 2.05),
+    "EM3": _em(4, 1.5,       4, 3.0,       1.93, 1.73),
+    "EM4": _em(4, 1.5,       4, 3.0,       0.60, 0.96),
+    "EM5": _em(4, 1.5,       1, 3.5,       1.11, 1.94, band_hz=(0.89, 17.78)),
+    "EM6": _em(2, 6.5,       2, 9.0,       0.79, 1.65),
     # EM7: its own spectrum integrates to about 2.26 m/s^2, not the nominal 2.36.
-    "EM7": {"hp_order": 8, "hp_fc_hz": 3.0, "lp_order": 8, "lp_fc_hz": 3.5, "gp": 9.25,
-            "band_rms_mps2": 2.36, "band_hz": (0.89, 11.22)},
-    "EM8": {"hp_order": 4, "hp_fc_hz": 3.0, "lp_order": 2, "lp_fc_hz": 3.0, "gp": 1.45,
-            "band_rms_mps2": 1.05, "band_hz": (0.89, 11.22)},
-    "EM9": {"hp_order": 4, "hp_fc_hz": 3.5, "lp_order": 2, "lp_fc_hz": 4.0, "gp": 2.10,
-            "band_rms_mps2": 1.63, "band_hz": (0.89, 11.22)},
+    "EM7": _em(8, 3.0,       8, 3.5,       9.25, 2.36),
+    "EM8": _em(4, 3.0,       2, 3.0,       1.45, 1.05),
+    "EM9": _em(4, 3.5,       2, 4.0,       2.10, 1.63),
 }  # fmt: skip
 
 EM_CLASS = SettingSpec(
