@@ -22,7 +22,7 @@ from seat_common.cli import (
 )
 
 from . import player
-from .qos_overrides import load_qos_overrides
+from .qos_overrides import add_qos_arguments, load_qos_overrides
 from .recorder import TopicSelection, import_message_class
 
 PROG = "play_bag"
@@ -52,10 +52,8 @@ def build_parser() -> CliParser:
         metavar="FROM:=TO",
         help="publish bag topic FROM as TO (several, repeatable)",
     )
-    p.add_argument(
-        "--qos-profile-overrides-path",
-        metavar="FILE",
-        help="YAML: topic -> QoS profile of its publisher (as ros2 bag play)",
+    add_qos_arguments(
+        p, "its publisher", "play", 100, "publisher depth when the recording does not say"
     )
     p.add_argument(
         "-r",
@@ -103,13 +101,6 @@ def build_parser() -> CliParser:
         metavar="S",
         help="first wait (up to S s, default 10) until every played "
         "topic has a subscriber (then 0.2 s more for discovery to settle)",
-    )
-    p.add_argument(
-        "--qos-depth",
-        type=number_type(1, integer=True),
-        default=100,
-        metavar="N",
-        help="publisher depth when the recording does not say (default 100)",
     )
     p.add_argument("--timing-json", metavar="FILE", help="write the timing summary as JSON")
     p.add_argument("--quiet", action="store_true", help="no summary line on stdout")

@@ -22,7 +22,7 @@ from seat_common.cli import (
 )
 
 from . import recorder
-from .qos_overrides import load_qos_overrides
+from .qos_overrides import add_qos_arguments, load_qos_overrides
 
 PROG = "record_bag"
 
@@ -135,18 +135,7 @@ def build_parser() -> CliParser:
         metavar="S",
         help="re-scan the graph for new topics this often (default 0.25)",
     )
-    run.add_argument(
-        "--qos-profile-overrides-path",
-        metavar="FILE",
-        help="YAML: topic -> QoS profile of the subscription (as ros2 bag record)",
-    )
-    run.add_argument(
-        "--qos-depth",
-        type=number_type(1, integer=True),
-        default=1000,
-        metavar="N",
-        help="subscription queue depth (default 1000)",
-    )
+    add_qos_arguments(run, "the subscription", "record", 1000, "subscription queue depth")
     run.add_argument(
         "--duration",
         type=number_type(0.0, strict=True),

@@ -9,6 +9,7 @@ from pathlib import Path
 
 from seat_common.bag import QosSpec
 from seat_common.bag.qos import INFINITE, KEYS, qos_from_mapping
+from seat_common.cli import number_type
 from seat_common.params_file import load_yaml
 
 _DEFAULTS = {
@@ -22,6 +23,24 @@ _DEFAULTS = {
     "liveliness_lease_duration": {"sec": INFINITE[0], "nsec": INFINITE[1]},
     "avoid_ros_namespace_conventions": False,
 }
+
+
+def add_qos_arguments(group, endpoint: str, verb: str, depth: int, depth_help: str) -> None:
+    """ros2 bag's QoS flags of record_bag / play_bag: --qos-profile-overrides-path (the QoS
+    of each `endpoint`, as `ros2 bag <verb>`) and --qos-depth (default `depth`).
+    """
+    group.add_argument(
+        "--qos-profile-overrides-path",
+        metavar="FILE",
+        help=f"YAML: topic -> QoS profile of {endpoint} (as ros2 bag {verb})",
+    )
+    group.add_argument(
+        "--qos-depth",
+        type=number_type(1, integer=True),
+        default=depth,
+        metavar="N",
+        help=f"{depth_help} (default {depth})",
+    )
 
 
 def load_qos_overrides(path: str | Path | None) -> dict[str, QosSpec]:
