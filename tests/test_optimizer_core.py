@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from tensors import assert_close
 
 from seat_analysis import analysis
 from seat_optimizer import config, fronts, nsga, settings
@@ -211,7 +212,7 @@ def test_ga_improves_training_error_over_generations():
     assert best.shape == (2, 37)
 
 
-def test_bp_gradient_adam_and_loss_reduction():
+def test_bp_gradient_and_loss_reduction():
     X, Y = _toy_data()
     w = torch.randn((3, 37), dtype=torch.float64, generator=torch.Generator().manual_seed(2))
     Yb = Y[None].repeat(3, 1, 1)
@@ -221,22 +222,32 @@ def test_bp_gradient_adam_and_loss_reduction():
     wa = w.clone().requires_grad_(True)
     la = gabp.batched_mse(wa[:, None, :], X, Yb, mask, 5)[:, 0]
     la.sum().backward()
-    torch.testing.assert_close(loss, la.detach())
-    torch.testing.assert_close(grad, wa.grad)
-    # the written-out Adam is torch.optim.Adam
+    assert_close(loss, la.detach())
+    assert_close(grad, wa.grad)
+    # and BP reduces the loss
+    _, hist, _ = gabp.backpropagate(w, X, Yb, mask, gabp.GABPSettings(bp_epochs=300))
+    assert hist.shape == (3, 301)
+    assert np.all(hist[:, -1].numpy() < 0.3 * hist[:, 0].numpy())
+
+
+# torch.optim's first use imports torch._dynamo (~3 s, ~4 s on a loaded machine), which nothing
+# else in the unit tier loads (gabp writes Adam out to avoid it): the reference check is slow.
+@pytest.mark.slow
+def test_bp_adam_is_torch_optim_adam():
+    X, Y = _toy_data()
+    w = torch.randn((3, 37), dtype=torch.float64, generator=torch.Generator().manual_seed(2))
+    Yb = Y[None].repeat(3, 1, 1)
+    mask = torch.ones(3, len(X), dtype=torch.float64)
+    mask[2, ::2] = 0.0
     st = gabp.GABPSettings(bp_epochs=30)
-    w_ours, hist, _ = gabp.backpropagate(w, X, Yb, mask, st)
+    w_ours, _, _ = gabp.backpropagate(w, X, Yb, mask, st)
     wt = w.clone().requires_grad_(True)
     opt = torch.optim.Adam([wt], lr=0.01)
     for _ in range(30):
         opt.zero_grad()
         gabp.batched_mse(wt[:, None, :], X, Yb, mask, 5)[:, 0].sum().backward()
         opt.step()
-    torch.testing.assert_close(w_ours, wt.detach())
-    # and BP reduces the loss
-    _, hist, _ = gabp.backpropagate(w, X, Yb, mask, gabp.GABPSettings(bp_epochs=300))
-    assert hist.shape == (3, 301)
-    assert np.all(hist[:, -1].numpy() < 0.3 * hist[:, 0].numpy())
+    assert_close(w_ours, wt.detach())
 
 
 def test_train_gabp_fits_the_true_model_and_is_deterministic():
@@ -246,7 +257,7 @@ def test_train_gabp_fits_the_true_model_and_is_deterministic():
     st = gabp.GABPSettings(ga_generations=20, bp_epochs=300)
     a = gabp.train_gabp(X, Y, (space.xl, space.xu), st, seed=5)
     b = gabp.train_gabp(X, Y, (space.xl, space.xu), st, seed=5)
-    torch.testing.assert_close(a.genomes, b.genomes, rtol=0, atol=0)
+    assert_close(a.genomes, b.genomes, rtol=0, atol=0)
     assert a.bp_history[0, -1] < a.bp_history[0, 0] <= a.ga_history[0, 0]
     m = _metrics(Y, a.predict(X))
     assert m["tr"]["r2"] > 0.9 and m["f_hz"]["r2"] > 0.9

@@ -13,6 +13,7 @@ from typing import ClassVar
 import numpy as np
 import pytest
 import torch
+from tensors import assert_close
 
 from seat_optimizer import pipeline as pl
 from seat_optimizer.nsga import SurrogateProblem
@@ -63,12 +64,12 @@ def test_bounded_output_and_weight_decay_gradients_are_autograds():
     wa = w.clone().requires_grad_(True)
     la = gabp.batched_mse(wa[:, None, :], X, Y, mask, 5, True, decay)[:, 0]
     la.sum().backward()
-    torch.testing.assert_close(loss, la.detach())
-    torch.testing.assert_close(grad, wa.grad)
+    assert_close(loss, la.detach())
+    assert_close(grad, wa.grad)
     # the validation MSE is the plain MSE on the held-out samples
     out = gabp.forward_single(w[1], X, 5, 2, True)
     keep = val[1] > 0
-    torch.testing.assert_close(v[1], ((out[keep] - Y[1][keep]) ** 2).mean())
+    assert_close(v[1], ((out[keep] - Y[1][keep]) ** 2).mean())
     # and the bounded layer bounds every output
     big = gabp.batched_forward(100 * w[:, None, :], X, 5, 2, True)
     assert float(big.abs().max()) <= gabp.OUTPUT_BOUND
