@@ -25,9 +25,10 @@ lint: setup
 	@$(BIN)/ruff format --check ros_ws tests bench tools
 	@$(BIN)/mypy
 
-# two pytest-xdist workers (a module is one unit, tests/conftest.py); WORKERS=0 runs serially
+# two pytest-xdist workers (a module is one unit, in the order tests/conftest.py gives: the
+# slow modules first, not xdist's largest-first); WORKERS=0 runs serially
 WORKERS ?= 2
-PYTEST_N = $(if $(filter 0,$(WORKERS)),,-n $(WORKERS) --dist loadgroup)
+PYTEST_N = $(if $(filter 0,$(WORKERS)),,-n $(WORKERS) --dist loadgroup --no-loadscope-reorder)
 
 test: lint
 	@$(BIN)/python -m pytest tests $(PYTEST_N)
