@@ -13,6 +13,7 @@ from pathlib import Path
 
 import rclpy
 
+from seat_analysis.node_settings import NODE_SETTINGS
 from seat_common import topics
 from seat_common.cli import CliError, CliParser, check_inputs_kept, enclosing_bag, print_error
 from seat_common.settings import check_setting
@@ -41,6 +42,8 @@ INPUT_SEED = OPTIMIZER_SETTINGS["input_seed"].default  # the optimizer's EM real
 # the optimizer's improved pipeline (GP surrogate with infill rounds), as ROS parameters
 IMPROVED_PIPELINE = PRESETS["improved"]
 RETRYABLE = demo_nodes.RETRYABLE  # the services asked again (the tests read it here)
+QUEUE_S = 30.0  # wall seconds of samples DDS holds for a reader that is behind
+QUEUE_MAX = int(NODE_SETTINGS["qos_depth"].maximum or 100000)
 RECORD_SLACK_S = 0.05  # analyzer record longer than the stage by more: it held older samples
 PEAK_VALUE = ("peak_transmissibility", "peak transmissibility")  # what a sweep must report
 SEAT_VALUE = ("seat_value", "SEAT")  # what a floor-input stage must report
@@ -86,24 +89,30 @@ def measure(
     for attempt in (1, 2):
         st = _one_sweep(node, procs, name, sweep_s, seat, timeout_s, quiet, needs)
         extra_s = st.value("duration_s") - (st.t_end_s - st.t_start_s)
-        if extra_s < -RECORD_SLACK_S:
-            raise DemoError(
-                f"the analyzer's {name} record is {-extra_s:.2f} s shorter than the run "
-                "(samples lost)"
+        gaps = st.value("gaps")
+        if gaps > 0 or extra_s < -RECORD_SLACK_S:  # samples lost: the numbers are off
+            problem = (
+                f"the analyzer's {name} record has {int(gaps)} gaps ({_missing(st)} samples "
+                "missing)"
             )
-        if not extra_s > RECORD_SLACK_S:
+        elif extra_s > RECORD_SLACK_S:
+            problem = f"the analyzer's {name} record holds {extra_s:.2f} s from before the run"
+        else:
             return st
         print(
-            f"{PROG}: the analyzer's {name} record holds {extra_s:.2f} s from before the "
-            f"sweep{': measuring again' if attempt == 1 else ''}",
+            f"{PROG}: {problem}{': measuring again' if attempt == 1 else ''}",
             file=sys.stderr,
             flush=True,
         )
     raise DemoError(
-        f"the analyzer kept samples from before the {name} sweep twice "
-        f"({extra_s:.2f} s): it is too far behind the simulator (try a lower "
-        "--speed)"
+        f"{problem}, twice: the analyzer cannot keep up with the simulator on this machine "
+        "now (try a lower --speed)"
     )
+
+
+def _missing(st: report.StageMeasurement) -> int:
+    counts = [st.value(f"missing_samples_{s}") for s in ("floor", "seat")]
+    return int(max((c for c in counts if math.isfinite(c)), default=0))
 
 
 def _one_sweep(
@@ -310,6 +319,8 @@ def run(args, out: Path) -> int:
     timing = {}
     bag = out / "demo_bag"
     procs = Processes(out / "logs")
+    # messages per topic, within the analyzer's qos_depth range
+    queue = min(int(math.ceil(QUEUE_S * args.rate * args.speed)), QUEUE_MAX)
     sim_params = [
         "-p",
         f"rate:={args.rate}",
@@ -327,12 +338,14 @@ def run(args, out: Path) -> int:
         "realtime:=false",
         "-p",
         f"speed_factor:={args.speed}",
-        # the measured streams reliable: the recorder and the analyzer (its subscriptions
-        # made reliable below) get every sample back from DDS on a loaded machine
+        # the measured streams reliable, with room for QUEUE_S of them: the recorder and
+        # the analyzer (reliable and as deep, below) get every sample back from DDS while
+        # a loaded machine keeps them behind
         *(
             arg
             for topic in (topics.FLOOR_TOPIC, topics.CUSHION_TOPIC, topics.JOINTS_TOPIC)
-            for arg in ("-p", f"qos_overrides.{NS}/{topic}.publisher.reliability:=reliable")
+            for policy, value in (("reliability", "reliable"), ("depth", queue))
+            for arg in ("-p", f"qos_overrides.{NS}/{topic}.publisher.{policy}:={value}")
         ),
     ]
     rclpy.init()
@@ -349,7 +362,11 @@ def run(args, out: Path) -> int:
             for topic in (topics.FLOOR_TOPIC, topics.CUSHION_TOPIC)
             for arg in ("-p", f"qos_overrides.{NS}/{topic}.subscription.reliability:=reliable")
         )
-        procs.start("analyzer", ["analyzer", "--ros-args", "-p", "use_sim_time:=true", *reliable])
+        procs.start(
+            "analyzer",
+            ["analyzer", "--ros-args", "-p", "use_sim_time:=true", "-p", f"qos_depth:={queue}"]
+            + list(reliable),
+        )
         opt_values = {"input": args.input_stage["params"].get("replay_bag", args.input)}
         if not args.paper_pipeline:
             opt_values.update(IMPROVED_PIPELINE)
