@@ -1,6 +1,6 @@
 """Optimizer benchmark: the paper's pipeline and the improved one, measured in one run.
 
-1. Wall time of the paper's configuration end to end (defaults: 30 LHS samples, GA-BP with
+1. Wall time of the paper's configuration end to end (preset paper: 30 LHS samples, GA-BP with
    the 10-run accuracy assessment, NSGA-II 50 x 100, verification of the front) on the linear
    model, cold (first run in the process) and warm, with the time share of each stage
    (target <= 15 s on 2 cores). The torch import is timed separately.
@@ -14,9 +14,10 @@
 4. Process pool: linear (does not pay) and coulomb (2 workers) sampling of 30 designs; one
    paper-configuration run on the coulomb model (skip with --skip-coulomb).
 5. The comfort problem (the default) under EM3 at its default budget, end to end through
-   the `optimize` executable: the improved pipeline (GP + infill, 80 true evaluations plus
-   the hold-out) and the defaults (GA-BP); wall and CPU time, stage shares (target <= 120 s
-   on 2 cores); skip with --skip-comfort.
+   the `optimize` executable: the default command (`optimize --problem comfort --input EM3
+   --seed 1`: GP + infill, 80 true evaluations plus the hold-out) and the paper's pipeline
+   on it (`-p pipeline=paper`: GA-BP, Table 3); wall and CPU time, stage shares (target
+   <= 120 s on 2 cores), the Done-when figures of issue 10; skip with --skip-comfort.
 
     .venv/bin/python bench/bench_optimizer.py [--seeds 5] [--skip-coulomb] [--skip-comfort]
 """
@@ -287,7 +288,8 @@ def comfort_wall_time() -> None:
 
     print("\n== 5. comfort problem under EM3, default budget, `optimize` end to end")
     exe = os.path.join(os.path.dirname(sys.executable), "optimize")
-    for label, extra in (("improved (GP + infill)", ["--improved"]), ("defaults (GA-BP)", [])):
+    runs = (("default (GP + infill)", []), ("paper pipeline (GA-BP)", ["-p", "pipeline=paper"]))
+    for label, extra in runs:
         with tempfile.TemporaryDirectory() as tmp:
             out = os.path.join(tmp, "o.json")
             cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -313,10 +315,22 @@ def comfort_wall_time() -> None:
             f"    SEAT {base['seat']:.3f} -> {sel['simulated']['seat']:.3f} "
             f"({-res['baseline']['reduction_pct']['vs_baseline']['seat']:+.1f} %), travel "
             f"{base['travel_mm']:.2f} -> {sel['simulated']['travel_mm']:.2f} mm; predicted "
-            f"within {sel['relative_error_pct']['seat']:.3f} % (SEAT); "
-            f"{len(res['pareto_front'])} front designs; active: "
-            f"{', '.join(c['name'] for c in res['constraints'] if c['active']) or 'none'}"
+            f"within {sel['relative_error_pct']['seat']:.3f} % (SEAT), "
+            f"{sel['relative_error_pct']['travel_mm']:.3f} % (travel); "
+            f"{len(res['pareto_front'])} front designs; {at_bounds(sel['params'])} variables "
+            f"at a bound; constraints met: {all(c['met'] for c in res['constraints'])}; "
+            f"active: {', '.join(c['name'] for c in res['constraints'] if c['active']) or 'none'}"
         )
+
+
+def at_bounds(params: dict) -> int:
+    """How many design variables of `params` (paper units) lie within 1 % of a bound."""
+    from seat_optimizer.space import DESIGN_KEYS, PAPER_BOUNDS
+
+    x = np.array([params[k] for k in DESIGN_KEYS])
+    return sum(
+        min(v - lo, hi - v) <= 0.01 * (hi - lo) for v, (lo, hi) in zip(x, PAPER_BOUNDS)
+    )
 
 
 if __name__ == "__main__":

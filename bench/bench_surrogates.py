@@ -2,16 +2,26 @@
 measured in one run, over --seeds seeds (0 .. N-1).
 
 1. Per pipeline: `paper_published` (GA-BP as the paper trains it: linear inputs, outputs and
-   output layer, one network, no decay), `paper` (GA-BP with the safeguards, the default)
-   and `improved` (GP + infill): the hypervolume ratio to the reference front (NSGA-II on
-   the exact model, 500 x 1000), the selected design's prediction error per output, the
-   verified front's size, the lowest value predicted anywhere on the predicted front, R^2
-   on the training samples next to CV, hold-out (mean over the accuracy runs) and the
-   optimised model's own hold-out, the WARNs and the run time.
+   output layer, one network, no decay), `paper` (GA-BP with the safeguards, Table 3's
+   pipeline) and `improved` (GP + infill, the default pipeline): the hypervolume ratio to
+   the reference front (NSGA-II on the exact model, 500 x 1000), the selected design's
+   prediction error per output, the verified front's size, the lowest value predicted
+   anywhere on the predicted front, R^2 on the training samples next to CV, hold-out (mean
+   over the accuracy runs) and the optimised model's own hold-out, the WARNs and the run
+   time. With `--problem comfort` (under --input) the true model is the comfort problem's
+   linearised path (`comfort_evaluation = linearised`: the reference front needs a
+   vectorised true model; NSGA-II population x generations from --reference-budget).
 2. The true front (the reference), and the paper's Table 5 optimum against the default
    seat in every friction mode (TR, f, whether the default seat dominates it).
+3. `--time-domain-seeds N`: the comfort problem's default command (`optimize --problem
+   comfort --input EM3 --seed s`: the time-domain friction model, GP + infill) for seeds
+   0 .. N-1, and the paper's pipeline on it (`-p pipeline=paper`): issue 10's "Done when"
+   per seed (SEAT change, variables at a bound, constraints, distinct front designs, the
+   selection's prediction errors); the accuracy assessment off (its random streams are its
+   own: the same front and selection).
 
-    .venv/bin/python bench/bench_surrogates.py [--seeds 5] [--problem paper] [--skip-judge]
+    .venv/bin/python bench/bench_surrogates.py [--seeds 5] [--problem paper|comfort]
+        [--input EM3] [--skip-judge] [--time-domain-seeds 5]
 """
 
 from __future__ import annotations
@@ -27,15 +37,17 @@ import numpy as np
 from seat_optimizer import pipeline as pl
 from seat_optimizer.presets import PRESETS
 from seat_optimizer.problems.seat_model import SeatObjectives
-from seat_optimizer.space import design_of
+from seat_optimizer.space import DESIGN_KEYS, PAPER_BOUNDS, design_of
 from seat_sim.params import SeatParams
 
 TABLES = Path(__file__).resolve().parents[1] / "ros_ws/src/seat_sim/config/paper_tables.json"
 PIPELINES = ("paper_published", "paper", "improved")
+PAPER = {"pipeline": "paper"}
+NO_ACCURACY = {"accuracy_seeds": 0, "holdout_samples": 0}
 
 
-def run_one(preset: str, seed: int, problem: str, accuracy_seeds: int) -> dict:
-    over = {**PRESETS[preset], "seed": seed, "problem": problem}
+def run_one(preset: str, seed: int, problem: str, accuracy_seeds: int, extra=None) -> dict:
+    over = {**PRESETS[preset], "seed": seed, "problem": problem, **(extra or {})}
     over.update(accuracy_seeds=accuracy_seeds, reference_front=True)
     try:
         cfg = pl.OptimizerConfig.from_mapping(over)
@@ -68,10 +80,20 @@ def fmt_r2(v) -> str:
 
 
 def pipelines(args) -> None:
-    print(f"\n== 1. pipelines on problem {args.problem!r}, seeds 0..{args.seeds - 1}")
+    extra = {}
+    if args.problem == "comfort":
+        pop, gens = (int(v) for v in args.reference_budget.split("x"))
+        extra = {
+            "input": args.input,
+            "comfort_evaluation": "linearised",
+            "reference_population": pop,
+            "reference_generations": gens,
+        }
+    print(f"\n== 1. pipelines on problem {args.problem!r} {extra}, seeds 0..{args.seeds - 1}")
     for name in PIPELINES:
         rows = [
-            row_of(run_one(name, s, args.problem, args.accuracy_seeds)) for s in range(args.seeds)
+            row_of(run_one(name, s, args.problem, args.accuracy_seeds, extra))
+            for s in range(args.seeds)
         ]
         names = list(rows[0]["err"])
         hv = np.array([r["hv_ratio"] for r in rows], float)
@@ -105,7 +127,7 @@ def judge() -> None:
         [t5[k] for k in ("K1_N_per_mm", "C1_Ns_per_mm", "K2_N_per_mm", "C2_Ns_per_mm")]
     )
     x0 = design_of(SeatParams())
-    X, F, _ = pl.reference_front(pl.OptimizerConfig(reference_front=True))
+    X, F, _ = pl.reference_front(pl.OptimizerConfig.preset("paper", reference_front=True))
     print(
         f"\n== 2. the true front (reference, {len(F)} points): TR {F[:, 0].min():.4f}-"
         f"{F[:, 0].max():.4f}, f {F[:, 1].min():.4f}-{F[:, 1].max():.4f} Hz; design min "
@@ -123,17 +145,81 @@ def judge() -> None:
         )
 
 
+def at_bounds(params: dict) -> int:
+    """How many design variables of `params` (paper units) lie within 1 % of a bound."""
+    x = np.array([params[k] for k in DESIGN_KEYS])
+    return sum(
+        min(v - lo, hi - v) <= 0.01 * (hi - lo) for v, (lo, hi) in zip(x, PAPER_BOUNDS)
+    )
+
+
+def time_domain(args) -> None:
+    print(
+        f"\n== 3. comfort problem under {args.input}, time domain, default budget, seeds "
+        f"0..{args.time_domain_seeds - 1} (accuracy assessment off)"
+    )
+    for label, over in (("default (GP + infill)", {}), ("paper pipeline (GA-BP)", PAPER)):
+        rows = []
+        for s in range(args.time_domain_seeds):
+            cfg = pl.OptimizerConfig.from_mapping(
+                {"input": args.input, "seed": s, **NO_ACCURACY, **over}
+            )
+            t0 = time.perf_counter()
+            r = pl.run_optimization(cfg)
+            wall = time.perf_counter() - t0
+            sel, base = r["selected"], r["baseline"]
+            front = {
+                tuple(np.round([p[k] for k in DESIGN_KEYS], 3)) for p in r["pareto_front"]
+            }
+            rows.append(
+                (
+                    100 * (sel["simulated"]["seat"] / base["seat"] - 1),
+                    abs(sel["relative_error_pct"]["seat"]),
+                    abs(sel["relative_error_pct"]["travel_mm"]),
+                    len(front),
+                    at_bounds(sel["params"]),
+                    all(c["met"] for c in r["constraints"]),
+                    wall,
+                )
+            )
+            print(
+                f"    seed {s}: SEAT {base['seat']:.3f} -> {sel['simulated']['seat']:.3f} "
+                f"({rows[-1][0]:+.1f} %), error SEAT {rows[-1][1]:.2f} % travel "
+                f"{rows[-1][2]:.2f} %, {rows[-1][3]} distinct front designs, "
+                f"{rows[-1][4]} at a bound, constraints met {rows[-1][5]}, {wall:.0f} s"
+            )
+        a = np.array(rows, float)
+        print(
+            f"  {label}: SEAT change mean {a[:, 0].mean():+.1f} % (worst {a[:, 0].max():+.1f}"
+            f" %), error SEAT mean {a[:, 1].mean():.2f} % max {a[:, 1].max():.2f} %, travel "
+            f"mean {a[:, 2].mean():.2f} % max {a[:, 2].max():.2f} %; front min "
+            f"{int(a[:, 3].min())}; at a bound max {int(a[:, 4].max())}; constraints met "
+            f"{int(a[:, 5].sum())}/{len(a)}; run mean {a[:, 6].mean():.0f} s"
+        )
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--problem", default="paper")
     ap.add_argument("--accuracy-seeds", type=int, default=10)
     ap.add_argument("--skip-judge", action="store_true")
+    ap.add_argument("--input", default="EM3", help="comfort: the floor input")
+    ap.add_argument(
+        "--reference-budget",
+        default="100x100",
+        help="comfort: the reference NSGA-II's population x generations",
+    )
+    ap.add_argument("--skip-pipelines", action="store_true")
+    ap.add_argument("--time-domain-seeds", type=int, default=0)
     args = ap.parse_args()
     print(f"cores: {os.cpu_count()}, load average {os.getloadavg()[0]:.2f}")
-    pipelines(args)
+    if not args.skip_pipelines:
+        pipelines(args)
     if not args.skip_judge:
         judge()
+    if args.time_domain_seeds:
+        time_domain(args)
     return 0
 
 

@@ -1,7 +1,8 @@
-"""Issue 10's "Done when": `optimize --problem comfort` under EM3 and under a recorded bag
-returns an interior design, >= 15 % lower SEAT than the default seat, every constraint met,
->= 10 distinct verified designs on the front, the selection predicted within 1 % (improved
-pipeline); and the design, simulated by `simulate` and read by `analyze_bag`, shows it.
+"""Issue 10's "Done when": `optimize --problem comfort --input EM3 --seed 1` (the default
+pipeline, GP + infill: no --improved) and the same under a recorded bag return an interior
+design, >= 15 % lower SEAT than the default seat, every constraint met, >= 10 distinct
+verified designs on the front, the selection predicted within 1 %; and the design,
+simulated by `simulate` and read by `analyze_bag`, shows it.
 
 The accuracy figures (CV over seeds, hold-out) run on random streams of their own and never
 change the optimised model or the front (docs/optimizer.md), so they are switched off here
@@ -30,7 +31,7 @@ def _optimize(tmp_path: Path, name: str, source: str) -> dict:
     out = tmp_path / f"{name}.json"
     done = subprocess.run(
         [str(BIN / "optimize"), "--problem", "comfort", "--input", source, "--seed", "1"]
-        + ["--improved", "--quiet", "--json", str(out), *FAST],
+        + ["--quiet", "--json", str(out), *FAST],
         capture_output=True,
         text=True,
         timeout=1500,
@@ -66,6 +67,7 @@ def _check_done_when(res: dict) -> None:
         assert abs(sel["relative_error_pct"][key]) <= 1.0
     assert res["evaluation"] == "time_domain" and res["friction"] == "coulomb"
     assert res["true_simulations"]["optimization_total"] <= 100
+    assert res["config"]["surrogate"] == "gp" and res["config"]["infill_rounds"] > 0
 
 
 def test_comfort_under_em3_meets_issue_10(em3):

@@ -16,7 +16,7 @@ import pytest
 import torch
 
 from seat_analysis import analysis
-from seat_optimizer import config, fronts, nsga, settings
+from seat_optimizer import config, fronts, nsga, presets, settings
 from seat_optimizer import pipeline as pl
 from seat_optimizer import space as space_
 from seat_optimizer.executors import TrueModelEvaluator
@@ -355,7 +355,9 @@ def test_absurd_configs_are_refused_with_a_reason():
     with pytest.raises(ValueError, match="NSGA-II population x generations"):
         pl.OptimizerConfig(nsga_population=10000, nsga_generations=100000)
     with pytest.raises(ValueError, match="tensor"):
-        pl.OptimizerConfig(ga_population=10000, samples=5000, accuracy_seeds=100)
+        pl.OptimizerConfig(
+            surrogate="gabp", ga_population=10000, samples=5000, accuracy_seeds=100
+        )
     with pytest.raises(ValueError, match="linear friction mode"):
         pl.OptimizerConfig(problem="paper", friction="coulomb", reference_front=True)
     with pytest.raises(ValueError, match="K1_min"):
@@ -540,8 +542,10 @@ def test_settings_table_matches_the_papers_tables():
             var
         ]
     assert space_.space_from_settings(cfg) == space_.DesignSpace()
-    assert {**settings.default_settings(), "problem": "paper"} == cfg.to_dict()
-    assert cfg.problem == "paper" and cfg.surrogate == "gabp"
+    paper = {**settings.default_settings(), **config.PRESETS["paper"], **presets.PIPELINES["paper"]}
+    assert paper == cfg.to_dict()
+    assert cfg.problem == "paper" and cfg.surrogate == "gabp" and cfg.infill_rounds == 0
+    assert (cfg.verify_points, cfg.surrogate_sd_penalty) == (50, 1.0)
     assert pl.OptimizerConfig().problem == "comfort"  # the default problem
 
 
@@ -549,8 +553,27 @@ def test_presets_are_named_override_sets():
     imp = pl.OptimizerConfig.improved(seed=3)
     assert imp == pl.OptimizerConfig.preset("improved", seed=3)
     changed = {k for k, v in imp.items() if v != pl.OptimizerConfig()[k]}
-    assert changed == set(config.PRESETS["improved"]) - {"gp_kernel"} | {"seed"}
-    assert pl.OptimizerConfig.preset("paper") == pl.OptimizerConfig(problem="paper")
+    assert changed == {"pipeline", "seed"}  # the improved pipeline is the defaults'
+    default = pl.OptimizerConfig()
+    assert (default.surrogate, default.infill_rounds, default.surrogate_sd_penalty) == (
+        "gp",
+        6,
+        0.0,
+    )
+    # the paper problem runs the paper's pipeline unless told otherwise; explicit values win
+    paper = pl.OptimizerConfig(problem="paper")
+    assert paper == pl.OptimizerConfig.preset("paper").replace(pipeline="auto")
+    assert (paper.surrogate, paper.samples, paper.infill_rounds) == ("gabp", 30, 0)
+    assert pl.OptimizerConfig(problem="paper", samples=20, surrogate="gp").samples == 20
+    other = pl.OptimizerConfig(problem="paper", pipeline="improved")
+    assert other == default.replace(problem="paper", pipeline="improved")
+    comfort_gabp = pl.OptimizerConfig(pipeline="paper")  # the demo's --paper-pipeline
+    assert (comfort_gabp.problem, comfort_gabp.surrogate, comfort_gabp.samples) == (
+        "comfort",
+        "gabp",
+        30,
+    )
+    assert paper.replace(seed=2) == pl.OptimizerConfig(problem="paper", seed=2)
     for name in config.PRESETS:  # every preset is valid against the table
         pl.OptimizerConfig.preset(name)
     # 20 LHS samples + 6 rounds x 5 infill + 30 verified = the paper's 80 true simulations
@@ -564,12 +587,13 @@ def test_presets_are_named_override_sets():
 def test_config_is_an_immutable_validated_mapping():
     cfg = pl.OptimizerConfig(samples=40)
     assert cfg.samples == cfg["samples"] == 40 and "samples" in cfg
+    assert pl.OptimizerConfig().samples == 20
     with pytest.raises(AttributeError, match="immutable"):
         cfg.samples = 5
     with pytest.raises(AttributeError, match="no optimizer setting"):
         cfg.no_such_setting  # noqa: B018
-    assert cfg.replace(samples=30) == pl.OptimizerConfig()
-    assert hash(cfg.replace(samples=30)) == hash(pl.OptimizerConfig())
+    assert cfg.replace(samples=20) == pl.OptimizerConfig()
+    assert hash(cfg.replace(samples=20)) == hash(pl.OptimizerConfig())
     assert repr(cfg) == "OptimizerConfig(samples=40)"
     import pickle
 

@@ -350,6 +350,9 @@ def test_diagnostics_report_the_last_result(graph, first_result):
     with probe.lock:
         _level, _message, values = [d for d in probe.diagnostics if "last result" in d[1]][-1]
     assert values["state"] == "idle" and int(values["runs_completed"]) >= 1
+    # problem:=paper alone (the SMALL sizes): the paper's pipeline, GA-BP
+    assert (values["pipeline"], values["surrogate"]) == ("paper", "gabp")
+    assert first_result[0]["config"]["surrogate"] == "gabp"
     assert float(values["selected_tr"]) == pytest.approx(
         first_result[0]["selected"]["simulated"]["tr"], rel=1e-5
     )

@@ -16,7 +16,6 @@ import rclpy
 from seat_common import topics
 from seat_common.cli import CliError, CliParser, check_inputs_kept, enclosing_bag, print_error
 from seat_common.settings import check_setting
-from seat_optimizer.presets import PRESETS
 from seat_optimizer.problems.floor_input import is_em_class
 from seat_optimizer.settings import OPTIMIZER_SETTINGS
 from seat_sim import simulation
@@ -38,8 +37,9 @@ from .demo_nodes import (
 
 OPTIMIZER_FRICTION = "coulomb"  # the comfort problem's true model: the friction model
 INPUT_SEED = OPTIMIZER_SETTINGS["input_seed"].default  # the optimizer's EM realisation
-# the optimizer's improved pipeline (GP surrogate with infill rounds), as ROS parameters
-IMPROVED_PIPELINE = PRESETS["improved"]
+# --paper-pipeline: the optimizer's parameter that runs the paper's GA-BP pipeline (the
+# default is the improved one, GP + infill)
+PAPER_PIPELINE = {"pipeline": "paper"}
 RETRYABLE = demo_nodes.RETRYABLE  # the services asked again (the tests read it here)
 RECORD_SLACK_S = 0.05  # analyzer record longer than the stage by more: it held older samples
 PEAK_VALUE = ("peak_transmissibility", "peak transmissibility")  # what a sweep must report
@@ -251,8 +251,8 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--paper-pipeline",
         action="store_true",
-        help="optimize with the paper's GA-BP surrogate instead of the improved "
-        "GP + infill pipeline",
+        help="optimize with the paper's GA-BP pipeline (Table 3) instead of the default, "
+        "improved GP + infill one",
     )
     ap.add_argument("--quiet", action="store_true")
     args = ap.parse_args(argv)
@@ -346,8 +346,8 @@ def run(args, out: Path) -> int:
         procs.start("simulator", ["simulator", "--ros-args", *sim_params])
         procs.start("analyzer", ["analyzer", "--ros-args", "-p", "use_sim_time:=true"])
         opt_values = {"input": args.input_stage["params"].get("replay_bag", args.input)}
-        if not args.paper_pipeline:
-            opt_values.update(IMPROVED_PIPELINE)
+        if args.paper_pipeline:
+            opt_values.update(PAPER_PIPELINE)
         opt_params = [arg for k, v in opt_values.items() for arg in ("-p", f"{k}:={v}")]
         procs.start("optimizer", ["optimizer", "--ros-args", *opt_params])
         procs.start(

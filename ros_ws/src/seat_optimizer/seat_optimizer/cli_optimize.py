@@ -15,7 +15,7 @@ from seat_common.jsonable import json_text
 from seat_common.settings import parse_overrides
 
 from . import pipeline
-from .config import PRESETS, OptimizerConfig, load_config_file
+from .config import PRESETS, OptimizerConfig, config_file_values, load_config_file
 from .problems import PROBLEMS
 from .settings import OPTIMIZER_SETTINGS, default_settings
 
@@ -47,7 +47,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--improved",
         action="store_true",
-        help="GP surrogate with infill rounds at the paper's simulation budget",
+        help="the GP + infill pipeline (-p pipeline=improved), on the paper problem too; "
+        "the default pipeline of the comfort problem (kept for compatibility)",
     )
     p.add_argument(
         "--scheduler",
@@ -58,8 +59,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--problem",
         choices=PROBLEMS.names(),
-        help="the problem (default comfort: SEAT under --input within a seat's limits; "
-        "paper: the paper's TR and f)",
+        help="the problem (default comfort: SEAT under --input within a seat's limits, by "
+        "the GP + infill pipeline; paper: the paper's TR and f, by its GA-BP pipeline "
+        "unless --improved or -p pipeline=...)",
     )
     p.add_argument(
         "--input",
@@ -94,15 +96,19 @@ def _overrides(items: list[str]) -> dict:
 
 
 def configure(args: argparse.Namespace) -> OptimizerConfig:
-    """The validated config of the command line; CliError / ValueError with a reason."""
-    values = default_settings()
+    """The validated config of the command line: the settings it sets explicitly (the
+    pipeline supplies the others, then the defaults); CliError / ValueError with a reason.
+    """
+    values: dict = {}
     if args.improved:
         values.update(PRESETS["improved"])
     if args.config:
-        file_values = load_config_file(args.config).to_dict()
+        file_values = config_file_values(args.config)
+        load_config_file(args.config)  # the file alone must be a valid config
         defaults = default_settings()
-        # the file's settings: those it moved off the defaults (they win over --improved)
-        values.update({k: v for k, v in file_values.items() if v != defaults[k]})
+        # the file's settings: those it moved off the defaults (they win over --improved),
+        # as the node counts its parameters
+        values.update({k: v for k, v in file_values.items() if v != defaults.get(k)})
     flags = {name: name for name in ("seed", "problem", "input")}
     values.update(cli.add_flag_values(_overrides(args.overrides), args, flags))
     return OptimizerConfig.from_mapping(values)

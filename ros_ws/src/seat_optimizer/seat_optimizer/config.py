@@ -1,5 +1,5 @@
 """`OptimizerConfig`: one validated, immutable set of the optimizer settings table; the
-named presets (override sets of the paper's defaults) and config files.
+named presets (override sets of the defaults) and config files.
 """
 
 from __future__ import annotations
@@ -13,13 +13,22 @@ from seat_common.params_file import is_params_document, load_yaml, node_sections
 from .presets import IMPROVED_OVERRIDES, PRESETS
 from .settings import check_settings, default_settings
 
-__all__ = ["IMPROVED_OVERRIDES", "PRESETS", "OptimizerConfig", "load_config_file"]
+__all__ = [
+    "IMPROVED_OVERRIDES",
+    "PRESETS",
+    "OptimizerConfig",
+    "config_file_values",
+    "load_config_file",
+]
 
 
 class OptimizerConfig(Mapping[str, Any]):
     """One validated, immutable set of every optimizer setting (OPTIMIZER_SETTINGS has the
     units, ranges and descriptions); a setting reads as an attribute (``config.samples``).
-    Construction validates: a bad or absurd value raises ValueError with a reason.
+    Construction validates: a bad or absurd value raises ValueError with a reason. The
+    settings given are taken as set explicitly; the others come from their pipeline
+    (`pipeline`, auto: the problem's own, presets.PIPELINES), then the table's defaults:
+    ``OptimizerConfig(problem="paper")`` runs the paper's GA-BP pipeline.
     """
 
     __slots__ = ("_values",)
@@ -81,13 +90,22 @@ class OptimizerConfig(Mapping[str, Any]):
 
     @classmethod
     def improved(cls, **changes: Any) -> OptimizerConfig:
-        """GP surrogate with infill at the paper's budget of true simulations."""
+        """GP surrogate with infill at the paper's budget of true simulations (the defaults'
+        pipeline; on the paper problem too).
+        """
         return cls.preset("improved", **changes)
 
 
 def load_config_file(path: str | Path, node_name: str = "optimizer") -> OptimizerConfig:
     """A config from YAML: a flat mapping of settings, or a ROS 2 params file
     (``<node or /**>: ros__parameters: {...}``). ValueError with a reason.
+    """
+    return OptimizerConfig.from_mapping(config_file_values(path, node_name))
+
+
+def config_file_values(path: str | Path, node_name: str = "optimizer") -> dict:
+    """The settings a config file sets (as written: no defaults, no pipeline filled in);
+    ValueError with a reason when the file cannot be read or is no mapping.
     """
     doc = load_yaml(path, "config")
     if doc is None:
@@ -96,4 +114,4 @@ def load_config_file(path: str | Path, node_name: str = "optimizer") -> Optimize
         raise ValueError(f"config {path} must be a mapping of settings")
     if is_params_document(doc):
         doc = parameters_for(node_sections(doc, f"config {path}"), node_name)
-    return OptimizerConfig.from_mapping(doc)
+    return dict(doc)

@@ -38,6 +38,7 @@ from seat_common.topics import DEFAULT_NAMESPACE
 from . import pipeline
 from .cli_optimize import complete_result
 from .pipeline import OPTIMIZER_SETTINGS, OptimizationCancelled, OptimizerConfig
+from .settings import pipeline_of
 from .result_messages import (
     fmt,
     pareto_front_message,
@@ -106,11 +107,12 @@ class OptimizerNode(Node):
         kwargs.setdefault("namespace", DEFAULT_NAMESPACE)
         super().__init__(NODE_NAME, **kwargs)
         self._double_params, values = declare_settings(self, _ALL_SPECS)
-        config, node_values = self._validate(values)
+        config, node_values, params = self._validate(values)
 
         self._lock = threading.Lock()
         self._config = config
         self._node_values = node_values
+        self._params = params  # the optimizer settings as the parameters hold them
         self._staged: tuple | None = None
         # run state (under _lock)
         self._running = False
@@ -158,9 +160,16 @@ class OptimizerNode(Node):
     def _set_parameters_service(self, simulator_node: str) -> str:
         return self.resolve_service_name(f"{simulator_node.rstrip('/')}/set_parameters")
 
-    def _validate(self, values: dict) -> tuple[OptimizerConfig, dict]:
-        """(config, node settings) of a complete set of values; ValueError with a reason."""
-        config = OptimizerConfig.from_mapping({k: values[k] for k in OPTIMIZER_SETTINGS})
+    def _validate(self, values: dict) -> tuple[OptimizerConfig, dict, dict]:
+        """(config, node settings, optimizer parameters) of a complete set of values;
+        ValueError with a reason. A parameter at its default counts as not set: the
+        pipeline (`pipeline`, auto: the problem's own) gives it its value, so problem:=paper
+        alone runs the paper's GA-BP pipeline.
+        """
+        params = {k: values[k] for k in OPTIMIZER_SETTINGS}
+        config = OptimizerConfig.from_mapping(
+            {k: v for k, v in params.items() if v != OPTIMIZER_SETTINGS[k].default}
+        )
         pipeline.build_problem(config)  # reads seat_params_file: a bad file fails now
         node_values = {k: values[k] for k in NODE_SETTINGS}
         for name in NODE_SETTINGS:
@@ -174,11 +183,11 @@ class OptimizerNode(Node):
             raise ValueError(
                 f"simulator_node {sim!r} is not a valid node name: {_one_line(exc)}"
             ) from None
-        return config, node_values
+        return config, node_values, params
 
     def _on_set_parameters(self, parameters: list[Parameter]) -> SetParametersResult:
         self._staged, result = stage_parameters(
-            {**self._config.to_dict(), **self._node_values}, parameters, self._validate
+            {**self._params, **self._node_values}, parameters, self._validate
         )
         return result
 
@@ -186,10 +195,10 @@ class OptimizerNode(Node):
         staged, self._staged = self._staged, None
         if staged is None:
             return
-        config, node_values = staged
+        config, node_values, params = staged
         old_period = self._node_values["diagnostics_period_s"]
         with self._lock:  # a run takes its snapshot under the lock
-            self._config, self._node_values = config, node_values
+            self._config, self._node_values, self._params = config, node_values, params
         if node_values["diagnostics_period_s"] != old_period:
             self.destroy_timer(self._diag_timer)
             self._diag_timer = self.create_timer(
@@ -440,6 +449,7 @@ class OptimizerNode(Node):
             "run_time_s" if running else "last_run_s": elapsed,
             "seed": config.seed,
             "problem": config.problem,
+            "pipeline": pipeline_of(config),  # auto resolved
             "surrogate": config.surrogate,
             "samples_setting": config.samples,
             "friction": config.friction,

@@ -1,7 +1,7 @@
-"""Named override sets of the optimizer's defaults (the comfort problem with the paper's
-pipeline settings), checked against the settings table when a config is made from them
-(`config.OptimizerConfig.preset`). Plain data: importing it costs nothing (the demo reads
-it).
+"""The surrogate pipelines (`PIPELINES`, what the `pipeline` setting picks) and the named
+override sets of the optimizer's defaults (`PRESETS`), checked against the settings table
+when a config is made from them (`config.OptimizerConfig.preset`). Plain data: importing it
+costs nothing (the demo reads it).
 """
 
 from __future__ import annotations
@@ -10,17 +10,37 @@ from collections.abc import Mapping
 from types import MappingProxyType
 from typing import Any
 
-# paper = the defaults (Table 3 with the GA-BP safeguards); paper_published = without them;
-# the improved pipeline at the paper's budget of true simulations (30 samples + 50 verified):
-# 20 LHS samples + 6 rounds x 5 infill + 30 verified = 80
+# The pipelines: the values each gives the settings a config does not set itself
+# (settings.with_pipeline). `improved` is the settings table's defaults (GP + infill at the
+# paper's budget of true simulations: 20 LHS samples + 6 rounds x 5 infill + 30 verified
+# = 80), so it overrides nothing; `paper` is the paper's Table 3 pipeline (GA-BP with its
+# safeguards, 30 LHS samples, 50 verified = 80, no infill) and what `pipeline = auto`
+# stands for on the paper problem.
+PIPELINES: Mapping[str, Mapping[str, Any]] = MappingProxyType(
+    {
+        "improved": MappingProxyType({}),
+        "paper": MappingProxyType(
+            {
+                "surrogate": "gabp",
+                "samples": 30,
+                "infill_rounds": 0,
+                "infill_points": 10,
+                "verify_points": 50,
+                "surrogate_sd_penalty": 1.0,
+            }
+        ),
+    }
+)
+
 PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
     {
-        # the paper's configuration: its problem (TR, f) with the defaults (GA-BP, Table 3)
-        "paper": MappingProxyType({"problem": "paper"}),
+        # the paper's configuration: its problem (TR, f) and its pipeline (GA-BP, Table 3)
+        "paper": MappingProxyType({"problem": "paper", "pipeline": "paper"}),
         # GA-BP exactly as the paper trains it, without the safeguards (docs/optimizer.md)
         "paper_published": MappingProxyType(
             {
                 "problem": "paper",
+                "pipeline": "paper",
                 "gabp_input_scale": "linear",
                 "gabp_output_transform": "none",
                 "gabp_output_layer": "linear",
@@ -30,19 +50,8 @@ PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
                 "surrogate_sd_penalty": 0.0,
             }
         ),
-        "improved": MappingProxyType(
-            {
-                "surrogate": "gp",
-                "gp_kernel": "matern32",
-                "samples": 20,
-                "infill_rounds": 6,
-                "infill_points": 5,
-                "verify_points": 30,
-                # infill resolves the model's doubt by simulating where it proposes: no
-                # pessimism, or NSGA-II keeps away from where it is unsure (HV ratio lower)
-                "surrogate_sd_penalty": 0.0,
-            }
-        ),
+        # GP + infill (the defaults' pipeline), on whatever problem is chosen
+        "improved": MappingProxyType({"pipeline": "improved"}),
     }
 )
 IMPROVED_OVERRIDES = PRESETS["improved"]

@@ -1,7 +1,9 @@
 """The optimizer's settings: one table (name, default, unit, range, description) that the
 node declares as parameters and `optimize --config` / `-p` read, with the checks of their
 combinations. Problems and surrogates add their own settings to the table. Defaults = the
-paper's configuration (Table 3, Section 5.2); `config.OptimizerConfig` is one validated set.
+comfort problem with the improved pipeline (GP + infill); the paper's pipeline (Table 3) is
+`presets.PIPELINES["paper"]`, applied by `pipeline` (auto: on the paper problem); one
+validated set is a `config.OptimizerConfig`.
 """
 
 from __future__ import annotations
@@ -14,10 +16,17 @@ from seat_sim.params import FRICTION_MODES
 
 from .fronts import DECISION_RULES
 from .parsing import parse_list
+from .presets import PIPELINES
 from .problems import PROBLEMS
 from .surrogates import SURROGATES
 
-__all__ = ["OPTIMIZER_SETTINGS", "check_settings", "default_settings"]
+__all__ = [
+    "OPTIMIZER_SETTINGS",
+    "check_settings",
+    "default_settings",
+    "pipeline_of",
+    "with_pipeline",
+]
 
 # ---- the seat model and the design space (every problem)
 _SEAT = (
@@ -104,7 +113,7 @@ _RUN = (
     ),
     SettingSpec(
         "samples",
-        30,
+        20,
         "-",
         "designs sampled by Latin hypercube and simulated to train the surrogate (paper: 30)",
         4,
@@ -175,11 +184,11 @@ _PIPELINE = (
     ),
     SettingSpec(
         "surrogate_sd_penalty",
-        1.0,
+        0.0,
         "sd",
         "NSGA-II on a surrogate with a predictive sd (GA-BP ensemble, GP) minimises each "
         "objective at the prediction plus this many sds, and meets each limit on that "
-        "pessimistic side (0: on the predictions)",
+        "pessimistic side (0: on the predictions; the paper pipeline: 1)",
         0.0,
         10.0,
     ),
@@ -210,24 +219,24 @@ _PIPELINE = (
     # ---- verification / infill
     SettingSpec(
         "verify_points",
-        50,
+        30,
         "-",
         "predicted-front designs simulated on the true model, "
-        "spread evenly along the front (0: all of it)",
+        "spread evenly along the front (0: all of it; the paper pipeline: 50)",
         0,
         10000,
     ),
     SettingSpec(
         "infill_rounds",
-        0,
+        6,
         "-",
         "rounds of: NSGA-II on the surrogate, simulate the front, "
-        "add to the training set, refit (0: the paper's pipeline)",
+        "add to the training set, refit (0: none, the paper's pipeline)",
         0,
         100,
     ),
     SettingSpec(
-        "infill_points", 10, "-", "front designs simulated and added per infill round", 1, 10000
+        "infill_points", 5, "-", "front designs simulated and added per infill round", 1, 10000
     ),
     SettingSpec(
         "front_pool",
@@ -284,6 +293,19 @@ _PIPELINE = (
 )
 
 DEFAULT_PROBLEM = "comfort"  # the paper's problem is the preset `paper`
+DEFAULT_SURROGATE = "gp"  # the improved pipeline's; the paper pipeline's is gabp
+
+PIPELINE_SPEC = SettingSpec(
+    "pipeline",
+    "auto",
+    "-",
+    "surrogate pipeline the settings not set explicitly take: improved (the defaults: GP, "
+    "20 LHS samples, 6 infill rounds x 5, 30 verified), paper (the paper's Table 3: GA-BP, "
+    "30 samples, no infill, 50 verified, sd penalty 1), auto (the problem's own: paper for "
+    "the paper problem, improved otherwise); a node parameter counts as set when it differs "
+    "from its default",
+    choices=("auto", *PIPELINES),
+)
 
 # refusal limits of the combined sizes (each setting's own range is in the table)
 MAX_SURROGATE_EVALS = 1e7  # NSGA-II: population x generations per run
@@ -306,7 +328,7 @@ def _build_table() -> dict[str, SettingSpec]:
     specs = [_choice("problem", PROBLEMS, DEFAULT_PROBLEM), *_SEAT]
     for cls in PROBLEMS.classes():
         specs += cls.settings
-    specs += [*_RUN, _choice("surrogate", SURROGATES, "gabp")]
+    specs += [*_RUN, PIPELINE_SPEC, _choice("surrogate", SURROGATES, DEFAULT_SURROGATE)]
     for cls in SURROGATES.classes():
         specs += cls.settings
     specs += _PIPELINE
@@ -354,9 +376,27 @@ def default_settings() -> dict:
     return defaults(OPTIMIZER_SETTINGS)
 
 
+def pipeline_of(values: Mapping) -> str:
+    """The pipeline `values` run: its `pipeline` setting, `auto` resolved by the problem."""
+    name = values.get("pipeline", PIPELINE_SPEC.default)
+    problem = values.get("problem", DEFAULT_PROBLEM)
+    if name == "auto" and problem in PROBLEMS:
+        return PROBLEMS[problem].pipeline
+    return name
+
+
+def with_pipeline(values: Mapping) -> dict:
+    """`values` (the settings set explicitly) over their pipeline's (PIPELINES), so that the
+    paper problem runs the paper's pipeline unless told otherwise.
+    """
+    return {**PIPELINES.get(pipeline_of(values), {}), **values}
+
+
 def check_settings(values: Mapping) -> dict:
-    """A complete, validated settings dict (defaults filled in); ValueError with a reason."""
-    merged = merge_settings(values, OPTIMIZER_SETTINGS, "optimizer")
+    """A complete, validated settings dict: `values` (the settings set explicitly) over
+    their pipeline's, over the defaults; ValueError with a reason.
+    """
+    merged = merge_settings(with_pipeline(values), OPTIMIZER_SETTINGS, "optimizer")
     _check_combined(merged)
     return merged
 

@@ -80,6 +80,7 @@ class Problem(ABC):
     space: DesignSpace
     parallel: bool = False  # True: one design costs enough for a process pool to pay
     decision: ClassVar[str] = "knee"  # the decision rule `auto` stands for
+    pipeline: ClassVar[str] = "improved"  # the pipeline (presets.PIPELINES) `auto` stands for
     # what too few usable samples lack: "only 3 of 30 sampled designs <invalid_hint>"
     invalid_hint: ClassVar[str] = "have finite outputs; widen the bounds"
 

@@ -43,6 +43,7 @@ class PaperProblem(Problem):
 
     name: ClassVar[str] = "paper"
     summary: ClassVar[str] = "the paper's peak TR and resonance frequency f, no constraints"
+    pipeline: ClassVar[str] = "paper"  # Table 3's GA-BP unless asked otherwise
     settings: ClassVar[tuple[SettingSpec, ...]] = (
         SettingSpec(
             "sweep_rate_hz",
