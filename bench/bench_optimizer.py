@@ -328,9 +328,7 @@ def at_bounds(params: dict) -> int:
     from seat_optimizer.space import DESIGN_KEYS, PAPER_BOUNDS
 
     x = np.array([params[k] for k in DESIGN_KEYS])
-    return sum(
-        min(v - lo, hi - v) <= 0.01 * (hi - lo) for v, (lo, hi) in zip(x, PAPER_BOUNDS)
-    )
+    return sum(min(v - lo, hi - v) <= 0.01 * (hi - lo) for v, (lo, hi) in zip(x, PAPER_BOUNDS))
 
 
 if __name__ == "__main__":

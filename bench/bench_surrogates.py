@@ -148,9 +148,7 @@ def judge() -> None:
 def at_bounds(params: dict) -> int:
     """How many design variables of `params` (paper units) lie within 1 % of a bound."""
     x = np.array([params[k] for k in DESIGN_KEYS])
-    return sum(
-        min(v - lo, hi - v) <= 0.01 * (hi - lo) for v, (lo, hi) in zip(x, PAPER_BOUNDS)
-    )
+    return sum(min(v - lo, hi - v) <= 0.01 * (hi - lo) for v, (lo, hi) in zip(x, PAPER_BOUNDS))
 
 
 def time_domain(args) -> None:
@@ -168,9 +166,7 @@ def time_domain(args) -> None:
             r = pl.run_optimization(cfg)
             wall = time.perf_counter() - t0
             sel, base = r["selected"], r["baseline"]
-            front = {
-                tuple(np.round([p[k] for k in DESIGN_KEYS], 3)) for p in r["pareto_front"]
-            }
+            front = {tuple(np.round([p[k] for k in DESIGN_KEYS], 3)) for p in r["pareto_front"]}
             rows.append(
                 (
                     100 * (sel["simulated"]["seat"] / base["seat"] - 1),

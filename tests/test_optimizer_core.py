@@ -355,9 +355,7 @@ def test_absurd_configs_are_refused_with_a_reason():
     with pytest.raises(ValueError, match="NSGA-II population x generations"):
         pl.OptimizerConfig(nsga_population=10000, nsga_generations=100000)
     with pytest.raises(ValueError, match="tensor"):
-        pl.OptimizerConfig(
-            surrogate="gabp", ga_population=10000, samples=5000, accuracy_seeds=100
-        )
+        pl.OptimizerConfig(surrogate="gabp", ga_population=10000, samples=5000, accuracy_seeds=100)
     with pytest.raises(ValueError, match="linear friction mode"):
         pl.OptimizerConfig(problem="paper", friction="coulomb", reference_front=True)
     with pytest.raises(ValueError, match="K1_min"):

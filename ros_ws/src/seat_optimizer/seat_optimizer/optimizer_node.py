@@ -38,7 +38,6 @@ from seat_common.topics import DEFAULT_NAMESPACE
 from . import pipeline
 from .cli_optimize import complete_result
 from .pipeline import OPTIMIZER_SETTINGS, OptimizationCancelled, OptimizerConfig
-from .settings import pipeline_of
 from .result_messages import (
     fmt,
     pareto_front_message,
@@ -47,6 +46,7 @@ from .result_messages import (
     selected_si,
 )
 from .set_parameters import ParameterPusher
+from .settings import pipeline_of
 
 NODE_NAME = "optimizer"
 STATUS_TASK = "optimizer"  # status "<node>: optimizer"
