@@ -20,6 +20,7 @@
    <= 120 s on 2 cores), the Done-when figures of issue 10; skip with --skip-comfort.
 
     .venv/bin/python bench/bench_optimizer.py [--seeds 5] [--skip-coulomb] [--skip-comfort]
+        [--only-comfort]
 """
 
 from __future__ import annotations
@@ -81,11 +82,15 @@ def main() -> int:
     ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--skip-coulomb", action="store_true")
     ap.add_argument("--skip-comfort", action="store_true")
+    ap.add_argument("--only-comfort", action="store_true", help="part 5 only")
     args = ap.parse_args()
     print(
         f"cores: {os.cpu_count()}, torch {torch.__version__} (import {T_TORCH:.2f} s), "
         f"load average {os.getloadavg()[0]:.2f}"
     )
+    if args.only_comfort:
+        comfort_wall_time()
+        return 0
 
     # ---- 1. paper configuration, end to end
     print("\n== 1. paper configuration end to end (linear 'equivalent' model)")

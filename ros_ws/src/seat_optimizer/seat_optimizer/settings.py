@@ -128,10 +128,11 @@ _PIPELINE = (
     # ---- accuracy
     SettingSpec(
         "accuracy_seeds",
-        10,
+        1,
         "-",
-        "independent training runs for the accuracy figures "
-        "(paper Table 4: 10), besides the model optimised on (0: no CV / run spread)",
+        "independent training runs for the accuracy figures, besides the model optimised "
+        "on (0: no CV / run spread; the paper pipeline: 10, Table 4; a GP's runs differ "
+        "only in their hyperparameter restarts)",
         0,
         100,
     ),
@@ -301,7 +302,7 @@ PIPELINE_SPEC = SettingSpec(
     "-",
     "surrogate pipeline the settings not set explicitly take: improved (the defaults: GP, "
     "20 LHS samples, 6 infill rounds x 5, 30 verified), paper (the paper's Table 3: GA-BP, "
-    "30 samples, no infill, 50 verified, sd penalty 1), auto (the problem's own: paper for "
+    "30 samples, no infill, 50 verified, sd penalty 1, 10 accuracy runs), auto (the problem's own: paper for "
     "the paper problem, improved otherwise); a node parameter counts as set when it differs "
     "from its default",
     choices=("auto", *PIPELINES),
