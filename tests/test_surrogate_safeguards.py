@@ -236,6 +236,7 @@ def test_judge_names_each_doubt():
 @pytest.mark.slow  # a whole fit: kept out of `make test-fast`
 def test_result_puts_out_of_sample_r2_next_to_train_r2():
     small = {
+        "pipeline": "paper",  # GA-BP on the comfort problem
         "samples": 14,
         **FAST,
         "ga_population": 10,
