@@ -263,11 +263,12 @@ def test_result_puts_out_of_sample_r2_next_to_train_r2():
 
 
 def test_bad_gabp_settings_are_refused_with_a_reason():
+    # checked when GA-BP runs (the paper pipeline's surrogate; the default is the GP)
     with pytest.raises(ValueError, match="gabp_weight_decays must be comma-separated"):
-        pl.OptimizerConfig(gabp_weight_decays="0,big")
+        pl.OptimizerConfig(surrogate="gabp", gabp_weight_decays="0,big")
     with pytest.raises(ValueError, match="at least one value"):
-        pl.OptimizerConfig(gabp_weight_decays="")
+        pl.OptimizerConfig(problem="paper", gabp_weight_decays="")
     with pytest.raises(ValueError, match="a value of gabp_weight_decays"):
-        pl.OptimizerConfig(gabp_weight_decays="0,-1")
+        pl.OptimizerConfig(pipeline="paper", gabp_weight_decays="0,-1")
     with pytest.raises(ValueError, match="gabp_ensemble"):
         pl.OptimizerConfig(gabp_ensemble=0)
