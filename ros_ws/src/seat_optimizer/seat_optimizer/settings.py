@@ -302,9 +302,9 @@ PIPELINE_SPEC = SettingSpec(
     "-",
     "surrogate pipeline the settings not set explicitly take: improved (the defaults: GP, "
     "20 LHS samples, 6 infill rounds x 5, 30 verified), paper (the paper's Table 3: GA-BP, "
-    "30 samples, no infill, 50 verified, sd penalty 1, 10 accuracy runs), auto (the problem's own: paper for "
-    "the paper problem, improved otherwise); a node parameter counts as set when it differs "
-    "from its default",
+    "30 samples, no infill, 50 verified, sd penalty 1, 10 accuracy runs), auto (the "
+    "problem's own: paper for the paper problem, improved otherwise); a node parameter "
+    "counts as set when it differs from its default",
     choices=("auto", *PIPELINES),
 )
 
