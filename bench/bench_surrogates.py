@@ -21,7 +21,8 @@ measured in one run, over --seeds seeds (0 .. N-1).
    own: the same front and selection).
 
     .venv/bin/python bench/bench_surrogates.py [--seeds 5] [--problem paper|comfort]
-        [--input EM3] [--skip-judge] [--time-domain-seeds 5]
+        [--input EM3] [--reference-budget 100x100] [--holdout-samples 100]
+        [--pipelines paper_published,paper,improved] [--skip-judge] [--time-domain-seeds 5]
 """
 
 from __future__ import annotations
@@ -88,9 +89,10 @@ def pipelines(args) -> None:
             "comfort_evaluation": "linearised",
             "reference_population": pop,
             "reference_generations": gens,
+            "holdout_samples": args.holdout_samples,
         }
     print(f"\n== 1. pipelines on problem {args.problem!r} {extra}, seeds 0..{args.seeds - 1}")
-    for name in PIPELINES:
+    for name in args.pipelines.split(","):
         rows = [
             row_of(run_one(name, s, args.problem, args.accuracy_seeds, extra))
             for s in range(args.seeds)
@@ -207,6 +209,10 @@ def main() -> int:
         help="comfort: the reference NSGA-II's population x generations",
     )
     ap.add_argument("--skip-pipelines", action="store_true")
+    ap.add_argument("--pipelines", default=",".join(PIPELINES), help="part 1's presets")
+    ap.add_argument(
+        "--holdout-samples", type=int, default=100, help="comfort: hold-out designs per run"
+    )
     ap.add_argument("--time-domain-seeds", type=int, default=0)
     args = ap.parse_args()
     print(f"cores: {os.cpu_count()}, load average {os.getloadavg()[0]:.2f}")
