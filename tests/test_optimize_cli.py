@@ -283,3 +283,26 @@ def test_unwritable_output_fails_before_the_run(tmp_path, capsys, small_config):
     )
     assert "name the same file" in _one_error_line(capsys.readouterr().err)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
+
+
+def test_the_pipeline_follows_the_problem_unless_told_otherwise(tmp_path):
+    def config(*argv):
+        return cli_optimize.configure(cli_optimize.build_parser().parse_args(list(argv)))
+
+    default = config("--input", "EM3")  # the comfort problem: GP + infill
+    assert (default.problem, default.surrogate, default.infill_rounds) == ("comfort", "gp", 6)
+    assert config("--improved") == default.replace(pipeline="improved")  # kept: the default
+    paper = config("--problem", "paper")  # the paper's pipeline (Table 3)
+    assert (paper.surrogate, paper.samples, paper.infill_rounds, paper.verify_points) == (
+        "gabp",
+        30,
+        0,
+        50,
+    )
+    assert config("--problem", "paper", "--improved").surrogate == "gp"
+    assert config("--problem", "paper", "-p", "surrogate=gp").samples == 30  # one-shot GP
+    assert config("--problem", "paper", "-p", "samples=20").samples == 20  # -p wins
+    assert config("-p", "pipeline=paper").surrogate == "gabp"  # GA-BP on the comfort problem
+    file = _plain_file(tmp_path / "paper.yaml", {"problem": "paper"})
+    assert config("--config", str(file)).surrogate == "gabp"
+    assert config("--config", str(file), "--improved").surrogate == "gp"
