@@ -11,11 +11,12 @@ caller reads the chunk through mcap's own record parser.
 
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass
 
 import numpy as np
 
-from .records import gather
+from .records import at
 
 MESSAGE_OPCODE = 0x05
 MESSAGE_INDEX_OPCODE = 0x07
@@ -31,6 +32,7 @@ MESSAGE = np.dtype(
 )
 INDEX = np.dtype(RECORD.descr + [("channel", "<u2"), ("entries_bytes", "<u4")])
 ENTRY = np.dtype([("log_time", "<u8"), ("offset", "<u8")])
+_INDEX_HEAD = struct.Struct("<BQHI")  # INDEX as one struct
 
 
 @dataclass
@@ -52,13 +54,12 @@ def _index_entries(index_records: bytes, offsets: dict[int, int], base: int):
         o = at - base
         if o < 0 or o + INDEX.itemsize > len(index_records):
             return None
-        head = np.frombuffer(index_records, INDEX, 1, o)[0]
-        nbytes = int(head["entries_bytes"])
+        opcode, length, listed, nbytes = _INDEX_HEAD.unpack_from(index_records, o)
         if (
-            head["opcode"] != MESSAGE_INDEX_OPCODE
-            or head["channel"] != channel
+            opcode != MESSAGE_INDEX_OPCODE
+            or listed != channel
             or nbytes % ENTRY.itemsize
-            or int(head["length"]) != 6 + nbytes
+            or length != 6 + nbytes
             or o + INDEX.itemsize + nbytes > len(index_records)
         ):
             return None
@@ -67,6 +68,8 @@ def _index_entries(index_records: bytes, offsets: dict[int, int], base: int):
         channels.append(np.full(e.size, channel, np.uint16))
     if not entries:
         return None
+    if len(entries) == 1:
+        return channels[0], entries[0]
     return np.concatenate(channels), np.concatenate(entries)
 
 
@@ -104,25 +107,25 @@ def message_table(data: bytes, index_records: bytes, chunk_index) -> MessageTabl
     size = len(data)
     if offset[0] < 0 or offset[-1] + MESSAGE.itemsize > size or np.any(np.diff(offset) <= 0):
         return None
-    buf = np.frombuffer(data, np.uint8)
-    head = gather(buf, offset, MESSAGE.itemsize).view(MESSAGE).ravel()
-    length = head["length"]
+    length = at(data, "<u8", offset + 1)
     if (
-        np.any(head["opcode"] != MESSAGE_OPCODE)
-        or np.any(head["channel"] != channel)
-        or np.any(head["log_time"] != log_time)
+        np.any(at(data, "u1", offset) != MESSAGE_OPCODE)
+        or np.any(at(data, "<u2", offset + 9) != channel)
+        or np.any(at(data, "<u8", offset + 15) != log_time)
         or np.any(length < MESSAGE.itemsize - RECORD.itemsize)
         or np.any(length > size)
     ):
         return None
     end = offset + RECORD.itemsize + length.astype(np.int64)
-    starts = np.append(offset, size)
-    ends = np.insert(end, 0, 0)
-    gap = ends != starts
-    if np.any(ends > starts) or (
-        gap.any() and not _gaps_hold_no_messages(data, ends[gap], starts[gap])
-    ):
+    between = offset[1:] - end[:-1]  # bytes from each message to the next
+    if end[-1] > size or np.any(between < 0):
         return None
+    gap = between != 0
+    if offset[0] or end[-1] != size or gap.any():  # records other than messages in between
+        ends = np.concatenate([[0], end[:-1][gap], [end[-1]]])
+        starts = np.concatenate([[offset[0]], offset[1:][gap], [size]])
+        if not _gaps_hold_no_messages(data, ends, starts):
+            return None
     return MessageTable(
         channel=channel,
         log_time=log_time.astype(np.int64),

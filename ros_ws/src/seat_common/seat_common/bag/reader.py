@@ -83,7 +83,7 @@ class _Collector:
         self._note_first(int(log[i]), data[start[i] : start[i] + size[i]])
         ok, cols = self.decode_block(buf, start, size)
         for j in np.flatnonzero(~ok).tolist():  # not plain little-endian CDR: one by one
-            raw = data[start[j] : start[j] + size[j]]
+            raw = bytes(data[start[j] : start[j] + size[j]])
             for col, value in zip(cols, self.decode(raw), strict=True):
                 col[j] = value
         self._parts.append({"log": log, **dict(zip(self.columns, cols, strict=True))})

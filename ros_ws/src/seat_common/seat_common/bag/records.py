@@ -264,10 +264,14 @@ def frame_id(raw: bytes | memoryview) -> str:
 # --------------------------------------------------------------------------------------------
 # decoders: many messages of one chunk at once
 # --------------------------------------------------------------------------------------------
-def gather(buf: np.ndarray, at: np.ndarray, width: int) -> np.ndarray:
-    """The ``width`` bytes at each position ``at`` of the byte array ``buf``: (n, width)."""
-    windows = np.ndarray((max(0, buf.size - width + 1), width), np.uint8, buf, 0, (1, 1))
-    return windows[at]
+def at(buf: Any, dtype: Any, positions: np.ndarray) -> np.ndarray:
+    """The ``dtype`` value starting at each byte position of ``buf`` (a bytes-like object or a
+    uint8 array), read unaligned: one fancy index over an overlapping view, no copy of the
+    buffer. Every position must leave room for the whole value.
+    """
+    dt = np.dtype(dtype)
+    n = max(0, memoryview(buf).nbytes - dt.itemsize + 1)
+    return np.ndarray((n,), dt, buf, 0, (1,))[positions]
 
 
 def accel_block(
@@ -278,18 +282,18 @@ def accel_block(
     message must go through :func:`stamped_vector` or the deserialiser.
     """
     before, after = LAYOUT[msgtype]
-    n = start.size
     ok = size >= 16
-    head = gather(buf, np.where(ok, start, 0), 16)
-    ok &= (head[:, 0] == 0) & (head[:, 1] == 1)
-    words = head[:, 4:16].copy().view("<u4")  # sec, nanosec, string length
-    slen = words[:, 2].astype(np.int64)
-    header_end = (12 + slen + 7) & ~7
+    first = start if ok.all() else np.where(ok, start, 0)
+    head = at(buf, "<u8", first)  # encapsulation (2 bytes), options (2), sec (4)
+    more = at(buf, "<u8", first + 8)  # nanosec (4), frame_id length (4)
+    ok &= (head & 0xFFFF) == 0x0100  # bytes 00 01: plain CDR, little endian
+    sec = (head >> 32).astype(np.uint32).view(np.int32).astype(np.int64)
+    nsec = (more & 0xFFFFFFFF).astype(np.int64)
+    header_end = (12 + (more >> 32).astype(np.int64) + 7) & ~7
     spare = size - 4 - header_end - after
     ok &= (spare >= 0) & (spare < 4)
     where = np.where(ok, start + 4 + header_end + before + AXIS_OFFSET[axis], 0)
-    value = gather(buf, where, 8).copy().view("<f8").reshape(n)
-    return ok, words[:, 0].view("<i4").astype(np.int64), words[:, 1].astype(np.int64), value
+    return ok, sec, nsec, at(buf, "<f8", where)
 
 
 def float64_block(
@@ -297,6 +301,6 @@ def float64_block(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Vectorised :func:`float64_value` for little-endian messages: (ok, value)."""
     ok = size >= 12
-    head = gather(buf, np.where(ok, start, 0), 12)
-    ok &= (head[:, 0] == 0) & (head[:, 1] == 1)
-    return ok, head[:, 4:12].copy().view("<f8").reshape(start.size)
+    first = start if ok.all() else np.where(ok, start, 0)
+    ok &= at(buf, "<u2", first) == 0x0100
+    return ok, at(buf, "<f8", first + 4)

@@ -5,6 +5,7 @@ More: docs/modules.md (`seat_common.bag.storage_mcap`).
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterable, Iterator
 from contextlib import suppress
 from pathlib import Path
@@ -48,6 +49,30 @@ class _Sink:
 
     def close(self) -> None:
         self._file.close()
+
+
+class _MappedFile:
+    """A file opened for reading, memory-mapped: ``read`` returns views of the mapping (no
+    copy; short at the end of the file, as a file's read). The mapping goes away with its
+    last view.
+    """
+
+    def __init__(self, fh: Any) -> None:
+        import mmap
+
+        size = os.fstat(fh.fileno()).st_size
+        self._view = memoryview(
+            mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) if size else b""
+        )
+        self._pos = 0
+
+    def seek(self, pos: int) -> None:
+        self._pos = pos
+
+    def read(self, n: int) -> memoryview:
+        view = self._view[self._pos : self._pos + n]
+        self._pos += len(view)
+        return view
 
 
 class McapFileWriter:
@@ -238,10 +263,13 @@ class McapFileReader:
         except Exception as exc:
             raise self.error(exc, "is corrupt") from None
 
-    def chunks(self, channels: Iterable[int] | None = None) -> Iterator[tuple[Any, bytes, bytes]]:
+    def chunks(
+        self, channels: Iterable[int] | None = None
+    ) -> Iterator[tuple[Any, memoryview | bytes, memoryview]]:
         """(chunk index, decompressed CRC-checked content, the message index records after
         the chunk) of every chunk in file order; with ``channels``, only chunks that may
-        hold one of them.
+        hold one of them. The file is mapped, not read: an uncompressed chunk and the index
+        records are views of the mapping (valid while referenced).
         """
         from isal.isal_zlib import crc32
         from mcap.data_stream import ReadDataStream
@@ -249,14 +277,15 @@ class McapFileReader:
         from mcap.stream_reader import CRCValidationError, get_chunk_data_stream
 
         wanted = None if channels is None else set(channels)
+        mapped = _MappedFile(self._fh)
         for index in self.chunk_indexes:
             listed = index.message_index_offsets
             if wanted is not None and listed and wanted.isdisjoint(listed):
                 continue
             try:
-                self._fh.seek(index.chunk_start_offset + 9)  # past opcode and length
-                chunk = Chunk.read(ReadDataStream(self._fh))
-                if chunk.compression:  # decompressed by mcap; an uncompressed one as read
+                mapped.seek(index.chunk_start_offset + 9)  # past opcode and length
+                chunk = Chunk.read(ReadDataStream(mapped))
+                if chunk.compression:  # decompressed by mcap; an uncompressed one as mapped
                     stream, size = get_chunk_data_stream(chunk, validate_crc=False)
                     data = stream.read(size)
                 else:
@@ -268,8 +297,8 @@ class McapFileReader:
                 # the chunk CRC as mcap checks it (0: not computed), with ISA-L's crc32
                 if chunk.uncompressed_crc and crc32(data) != chunk.uncompressed_crc:
                     raise CRCValidationError(chunk.uncompressed_crc, crc32(data), chunk)
-                self._fh.seek(index.chunk_start_offset + index.chunk_length)
-                message_index = self._fh.read(index.message_index_length)
+                mapped.seek(index.chunk_start_offset + index.chunk_length)
+                message_index = mapped.read(index.message_index_length)
             except Exception as exc:
                 at = index.chunk_start_offset
                 crc = type(exc).__name__ == "CRCValidationError"
