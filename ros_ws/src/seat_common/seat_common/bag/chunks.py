@@ -50,8 +50,8 @@ class MessageTable:
 def _index_entries(index_records: bytes, offsets: dict[int, int], base: int):
     """(channel ids, entries) of the chunk's message index records; None if malformed."""
     channels, entries = [], []
-    for channel, at in offsets.items():
-        o = at - base
+    for channel, where in offsets.items():
+        o = where - base
         if o < 0 or o + INDEX.itemsize > len(index_records):
             return None
         opcode, length, listed, nbytes = _INDEX_HEAD.unpack_from(index_records, o)

@@ -61,9 +61,7 @@ class _MappedFile:
         import mmap
 
         size = os.fstat(fh.fileno()).st_size
-        self._view = memoryview(
-            mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) if size else b""
-        )
+        self._view = memoryview(mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) if size else b"")
         self._pos = 0
 
     def seek(self, pos: int) -> None:
