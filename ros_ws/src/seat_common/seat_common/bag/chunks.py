@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import struct
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -47,8 +48,10 @@ class MessageTable:
     size: np.ndarray  # int64, bytes of message data
 
 
-def _index_entries(index_records: bytes, offsets: dict[int, int], base: int):
-    """(channel ids, entries) of the chunk's message index records; None if malformed."""
+def _index_entries(index_records: bytes | memoryview, offsets: dict[int, int], base: int):
+    """(channel ids, log times, offsets) of the chunk's message index entries, channel after
+    channel; None if the message index records are malformed.
+    """
     channels, entries = [], []
     for channel, where in offsets.items():
         o = where - base
@@ -63,14 +66,14 @@ def _index_entries(index_records: bytes, offsets: dict[int, int], base: int):
             or o + INDEX.itemsize + nbytes > len(index_records)
         ):
             return None
-        e = np.frombuffer(index_records, ENTRY, nbytes // ENTRY.itemsize, o + INDEX.itemsize)
-        entries.append(e)
-        channels.append(np.full(e.size, channel, np.uint16))
+        n = nbytes // ENTRY.itemsize  # (log_time, offset) pairs of u8, read as flat u8
+        entries.append(np.frombuffer(index_records, "<u8", 2 * n, o + INDEX.itemsize))
+        channels.append(np.full(n, channel, np.uint16))
     if not entries:
         return None
-    if len(entries) == 1:
-        return channels[0], entries[0]
-    return np.concatenate(channels), np.concatenate(entries)
+    pairs = (entries[0] if len(entries) == 1 else np.concatenate(entries)).reshape(-1, 2)
+    channel = channels[0] if len(channels) == 1 else np.concatenate(channels)
+    return channel, pairs[:, 0], pairs[:, 1]
 
 
 def _gaps_hold_no_messages(data: bytes, ends: np.ndarray, starts: np.ndarray) -> bool:
@@ -88,7 +91,7 @@ def _gaps_hold_no_messages(data: bytes, ends: np.ndarray, starts: np.ndarray) ->
     return True
 
 
-def message_table(data: bytes, index_records: bytes, chunk_index) -> MessageTable | None:
+def message_table(data: Any, index_records: Any, chunk_index: Any) -> MessageTable | None:
     """The messages of the decompressed chunk ``data`` as its message index lists them
     (``chunk_index``: mcap's ChunkIndex), or None if the index does not describe the chunk
     exactly.
@@ -100,18 +103,19 @@ def message_table(data: bytes, index_records: bytes, chunk_index) -> MessageTabl
     )
     if found is None:
         return None
-    channel, entries = found
-    offset = entries["offset"].astype(np.int64)
+    channel, log_time, offset = found
+    offset = offset.astype(np.int64)
     order = np.argsort(offset, kind="stable")
-    offset, channel, log_time = offset[order], channel[order], entries["log_time"][order]
+    offset, channel, log_time = offset[order], channel[order], log_time[order]
     size = len(data)
     if offset[0] < 0 or offset[-1] + MESSAGE.itemsize > size or np.any(np.diff(offset) <= 0):
         return None
-    length = at(data, "<u8", offset + 1)
+    head = at(data, MESSAGE, offset)
+    length = head["length"]
     if (
-        np.any(at(data, "u1", offset) != MESSAGE_OPCODE)
-        or np.any(at(data, "<u2", offset + 9) != channel)
-        or np.any(at(data, "<u8", offset + 15) != log_time)
+        np.any(head["opcode"] != MESSAGE_OPCODE)
+        or np.any(head["channel"] != channel)
+        or np.any(head["log_time"] != log_time)
         or np.any(length < MESSAGE.itemsize - RECORD.itemsize)
         or np.any(length > size)
     ):

@@ -264,14 +264,27 @@ def frame_id(raw: bytes | memoryview) -> str:
 # --------------------------------------------------------------------------------------------
 # decoders: many messages of one chunk at once
 # --------------------------------------------------------------------------------------------
+CDR_HEAD = np.dtype(  # plain CDR of a message whose first field is a std_msgs/Header
+    [
+        ("encapsulation", "<u2"),  # bytes 00 01: plain CDR, little endian
+        ("options", "<u2"),
+        ("sec", "<i4"),
+        ("nanosec", "<u4"),
+        ("frame_id_length", "<u4"),
+    ]
+)
+FLOAT64_CDR = np.dtype([("encapsulation", "<u2"), ("options", "<u2"), ("data", "<f8")])
+_LE = 0x0100  # the encapsulation bytes 00 01 as a little-endian u2
+
+
 def at(buf: Any, dtype: Any, positions: np.ndarray) -> np.ndarray:
-    """The ``dtype`` value starting at each byte position of ``buf`` (a bytes-like object or a
-    uint8 array), read unaligned: one fancy index over an overlapping view, no copy of the
-    buffer. Every position must leave room for the whole value.
+    """The ``dtype`` item (a number or a packed record) starting at each byte position of
+    ``buf`` (bytes-like or a uint8 array), unaligned: one fancy index over an overlapping
+    view of the buffer, whatever the item's size. Every item must lie within ``buf``.
     """
     dt = np.dtype(dtype)
     n = max(0, memoryview(buf).nbytes - dt.itemsize + 1)
-    return np.ndarray((n,), dt, buf, 0, (1,))[positions]
+    return np.ndarray((n,), f"V{dt.itemsize}", buf, 0, (1,))[positions].view(dt)
 
 
 def accel_block(
@@ -282,25 +295,21 @@ def accel_block(
     message must go through :func:`stamped_vector` or the deserialiser.
     """
     before, after = LAYOUT[msgtype]
-    ok = size >= 16
-    first = start if ok.all() else np.where(ok, start, 0)
-    head = at(buf, "<u8", first)  # encapsulation (2 bytes), options (2), sec (4)
-    more = at(buf, "<u8", first + 8)  # nanosec (4), frame_id length (4)
-    ok &= (head & 0xFFFF) == 0x0100  # bytes 00 01: plain CDR, little endian
-    sec = (head >> 32).astype(np.uint32).view(np.int32).astype(np.int64)
-    nsec = (more & 0xFFFFFFFF).astype(np.int64)
-    header_end = (12 + (more >> 32).astype(np.int64) + 7) & ~7
+    ok = size >= CDR_HEAD.itemsize
+    head = at(buf, CDR_HEAD, start if ok.all() else np.where(ok, start, 0))
+    ok &= head["encapsulation"] == _LE
+    header_end = (12 + head["frame_id_length"].astype(np.int64) + 7) & ~7
     spare = size - 4 - header_end - after
     ok &= (spare >= 0) & (spare < 4)
     where = np.where(ok, start + 4 + header_end + before + AXIS_OFFSET[axis], 0)
-    return ok, sec, nsec, at(buf, "<f8", where)
+    sec, nanosec = head["sec"].astype(np.int64), head["nanosec"].astype(np.int64)
+    return ok, sec, nanosec, at(buf, "<f8", where)
 
 
 def float64_block(
     buf: np.ndarray, start: np.ndarray, size: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray]:
     """Vectorised :func:`float64_value` for little-endian messages: (ok, value)."""
-    ok = size >= 12
-    first = start if ok.all() else np.where(ok, start, 0)
-    ok &= at(buf, "<u2", first) == 0x0100
-    return ok, at(buf, "<f8", first + 4)
+    ok = size >= FLOAT64_CDR.itemsize
+    rec = at(buf, FLOAT64_CDR, start if ok.all() else np.where(ok, start, 0))
+    return ok & (rec["encapsulation"] == _LE), rec["data"].copy()
