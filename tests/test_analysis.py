@@ -276,3 +276,28 @@ def test_a_sweep_search_band_ends_where_the_record_input_does():
     # not a sweep: the settings' band
     ahead.excitation = "random"
     assert transmissibility.search_band(ahead, settings, (0.5, 20.0)) == (0.5, 20.0)
+
+
+@pytest.mark.parametrize("n", [0, 7, 39, 40, 41, 59, 60, 61, 1234])
+@pytest.mark.parametrize("kind", ["sweep", "sine", "random", "mixed"])
+def test_excitation_frequencies_at_once_leave_the_state_of_one_by_one(n, kind):
+    """analyze_records notes a record's frequency track at once: the same hint, swept range
+    and kept track as the live intake's value by value (also after a first part).
+    """
+    rng = np.random.default_rng(n)
+    f = {
+        "sweep": np.linspace(0.5, 20.0, n),
+        "sine": np.full(n, 2.0),
+        "random": np.full(n, np.nan),
+        "mixed": np.where(rng.random(n) < 0.3, np.nan, rng.choice([0.0, -0.0, 3.0, 2.0], n)),
+    }[kind]
+    for first in (0, 13, 45):
+        one, many = analysis.SeatAnalysis(), analysis.SeatAnalysis()
+        for x in np.r_[f[:first], f]:
+            one.note_excitation_frequency(x)
+        many.note_excitation_frequencies(f[:first])
+        many.note_excitation_frequencies(f)
+        assert many._hint == one._hint
+        assert np.array(many._hint_track).tobytes() == np.array(one._hint_track).tobytes()
+        assert [type(x) for x in many._swept] == [type(x) for x in one._swept]
+        assert np.array(many._swept).tobytes() == np.array(one._swept).tobytes()

@@ -175,6 +175,30 @@ class SeatAnalysis:
                 if self._estimator is not None:
                     self._estimator.set_excitation_hint(hint)
 
+    def note_excitation_frequencies(self, frequency_hz) -> None:
+        """`note_excitation_frequency` for each value in turn (a whole record offline), to
+        the same state: without an estimator to tell, only the last full window of the track
+        decides the hint, so it is the one classified.
+        """
+        values = np.asarray(frequency_hz, float).ravel()
+        if self._estimator is not None:  # every change of hint reaches the estimator
+            for f in values:
+                self.note_excitation_frequency(f)
+            return
+        finite = values[np.isfinite(values)]
+        if finite.size:  # first-found extremes, as the one-by-one min/max
+            self._swept = [min([self._swept[0], *finite]), max([self._swept[1], *finite])]
+        track = self._hint_track + values.tolist()
+        if len(track) < _HINT_VALUES:
+            self._hint_track = track
+            return
+        half = _HINT_VALUES // 2  # a window classified at 40 values, then every 20 more
+        end = _HINT_VALUES + (len(track) - _HINT_VALUES) // half * half
+        hint = spectral.classify_frequency_track(track[end - _HINT_VALUES : end])
+        self._hint_track = track[end - half :]
+        if hint is not None and hint != self._hint:
+            self._hint = hint
+
     def process(self, final: bool = False) -> int:
         """Fold every newly aligned block into the averages; returns samples processed."""
         blocks = self._aligner.flush() if final else self._aligner.pull()
@@ -311,8 +335,7 @@ def analyze_records(
     """
     a = SeatAnalysis(settings)
     if excitation_frequency is not None:
-        for f in np.asarray(excitation_frequency, float):
-            a.note_excitation_frequency(f)
+        a.note_excitation_frequencies(excitation_frequency)
     a.push("floor", floor_stamps, floor_values)
     a.push("seat", seat_stamps, seat_values)
     for axis, (stamps, values) in (seat_horizontal or {}).items():
