@@ -271,6 +271,21 @@ def bags(tmp_path_factory):
     return made
 
 
+@pytest.mark.ros
+@pytest.mark.parametrize(
+    "name",
+    ["clean", "jump_back", "nan_floor", "zero_stamps", "nan_second_in_30s", "two_publishers"],
+)
+def test_bad_input_bags_read_bit_identical_to_full_deserialisation(name, bags):
+    """The bulk reader gives what rosbags' full deserialisation gives on the bad-input bags
+    too (stamps that go back or repeat, NaN payloads, two publishers on one topic).
+    """
+    from test_bag_integrity import assert_same_as_reference
+
+    for topic in (FLOOR, SEAT):
+        assert_same_as_reference(bags[name], topic)
+
+
 def _tree(*roots: Path) -> dict:
     """path -> (size, mtime) of every file under roots: what a failed run must leave alone."""
     out = {}

@@ -329,6 +329,32 @@ def test_bulk_decoder_is_bit_identical_to_full_deserialisation(variant, tmp_path
             bag_io.read_acceleration(g, "/imu")
 
 
+@pytest.mark.parametrize("name", sorted(p.name for p in BAGS.iterdir() if p.is_dir()))
+def test_sample_bags_read_bit_identical_to_full_deserialisation(name):
+    """The bulk reader (memory-mapped chunks, CRCs checked, numpy over the CDR) gives what
+    rosbags' full deserialisation gives, on every committed sample bag, every axis, and
+    the Float64 track too.
+    """
+    bag = BAGS / name
+    with bag_io.open_bag(bag) as b:
+        accel = [t for t, m in b.topics.items() if m in bag_io.ACCEL_MSGTYPES]
+        floats = [t for t, m in b.topics.items() if m == bag_io.FLOAT64]
+    assert accel
+    for topic in accel:
+        for axis in ("x", "y", "z"):
+            assert_same_as_reference(bag, topic, axis)
+    for topic in floats:
+        t, v = bag_io.read_float64(bag, topic)
+        with AnyReader([bag], default_typestore=typestore()) as reader:
+            conns = [c for c in reader.connections if c.topic == topic]
+            ref = [
+                (ts, reader.deserialize(raw, c.msgtype).data)
+                for c, ts, raw in reader.messages(connections=conns)
+            ]
+        assert t.tolist() == [ts / 1e9 for ts, _ in ref]
+        assert v.view(np.uint64).tolist() == np.array([x for _, x in ref]).view(np.uint64).tolist()
+
+
 def test_accel_stamped_split_and_sqlite_bags_are_bit_identical(tmp_path):
     pairs = enumerate(zip(STAMPS[:500], Z[:500]))
     msgs = [("/acc", int(t), raw_accel(int(t), float(v), "a" * (i % 5))) for i, (t, v) in pairs]
