@@ -72,8 +72,8 @@ def _index_entries(index_records: bytes | memoryview, offsets: dict[int, int], b
     if not entries:
         return None
     pairs = (entries[0] if len(entries) == 1 else np.concatenate(entries)).reshape(-1, 2)
-    channel = channels[0] if len(channels) == 1 else np.concatenate(channels)
-    return channel, pairs[:, 0], pairs[:, 1]
+    ids = channels[0] if len(channels) == 1 else np.concatenate(channels)
+    return ids, pairs[:, 0], pairs[:, 1]
 
 
 def _gaps_hold_no_messages(data: bytes, ends: np.ndarray, starts: np.ndarray) -> bool:

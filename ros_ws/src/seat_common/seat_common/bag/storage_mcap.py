@@ -309,7 +309,7 @@ class McapFileReader:
             yield index, data, message_index
 
     @staticmethod
-    def chunk_messages(data: bytes) -> list[Any]:
+    def chunk_messages(data: bytes | memoryview) -> list[Any]:
         """mcap's Message records of a decompressed chunk (mcap's own parser)."""
         from mcap.records import Chunk, Message
         from mcap.stream_reader import breakup_chunk
