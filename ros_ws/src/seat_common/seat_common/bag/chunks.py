@@ -11,11 +11,13 @@ caller reads the chunk through mcap's own record parser.
 
 from __future__ import annotations
 
+import struct
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from .records import gather
+from .records import at
 
 MESSAGE_OPCODE = 0x05
 MESSAGE_INDEX_OPCODE = 0x07
@@ -31,6 +33,7 @@ MESSAGE = np.dtype(
 )
 INDEX = np.dtype(RECORD.descr + [("channel", "<u2"), ("entries_bytes", "<u4")])
 ENTRY = np.dtype([("log_time", "<u8"), ("offset", "<u8")])
+_INDEX_HEAD = struct.Struct("<BQHI")  # INDEX as one struct
 
 
 @dataclass
@@ -45,29 +48,32 @@ class MessageTable:
     size: np.ndarray  # int64, bytes of message data
 
 
-def _index_entries(index_records: bytes, offsets: dict[int, int], base: int):
-    """(channel ids, entries) of the chunk's message index records; None if malformed."""
+def _index_entries(index_records: bytes | memoryview, offsets: dict[int, int], base: int):
+    """(channel ids, log times, offsets) of the chunk's message index entries, channel after
+    channel; None if the message index records are malformed.
+    """
     channels, entries = [], []
-    for channel, at in offsets.items():
-        o = at - base
+    for channel, where in offsets.items():
+        o = where - base
         if o < 0 or o + INDEX.itemsize > len(index_records):
             return None
-        head = np.frombuffer(index_records, INDEX, 1, o)[0]
-        nbytes = int(head["entries_bytes"])
+        opcode, length, listed, nbytes = _INDEX_HEAD.unpack_from(index_records, o)
         if (
-            head["opcode"] != MESSAGE_INDEX_OPCODE
-            or head["channel"] != channel
+            opcode != MESSAGE_INDEX_OPCODE
+            or listed != channel
             or nbytes % ENTRY.itemsize
-            or int(head["length"]) != 6 + nbytes
+            or length != 6 + nbytes
             or o + INDEX.itemsize + nbytes > len(index_records)
         ):
             return None
-        e = np.frombuffer(index_records, ENTRY, nbytes // ENTRY.itemsize, o + INDEX.itemsize)
-        entries.append(e)
-        channels.append(np.full(e.size, channel, np.uint16))
+        n = nbytes // ENTRY.itemsize  # (log_time, offset) pairs of u8, read as flat u8
+        entries.append(np.frombuffer(index_records, "<u8", 2 * n, o + INDEX.itemsize))
+        channels.append(np.full(n, channel, np.uint16))
     if not entries:
         return None
-    return np.concatenate(channels), np.concatenate(entries)
+    pairs = (entries[0] if len(entries) == 1 else np.concatenate(entries)).reshape(-1, 2)
+    ids = channels[0] if len(channels) == 1 else np.concatenate(channels)
+    return ids, pairs[:, 0], pairs[:, 1]
 
 
 def _gaps_hold_no_messages(data: bytes, ends: np.ndarray, starts: np.ndarray) -> bool:
@@ -85,7 +91,7 @@ def _gaps_hold_no_messages(data: bytes, ends: np.ndarray, starts: np.ndarray) ->
     return True
 
 
-def message_table(data: bytes, index_records: bytes, chunk_index) -> MessageTable | None:
+def message_table(data: Any, index_records: Any, chunk_index: Any) -> MessageTable | None:
     """The messages of the decompressed chunk ``data`` as its message index lists them
     (``chunk_index``: mcap's ChunkIndex), or None if the index does not describe the chunk
     exactly.
@@ -97,15 +103,14 @@ def message_table(data: bytes, index_records: bytes, chunk_index) -> MessageTabl
     )
     if found is None:
         return None
-    channel, entries = found
-    offset = entries["offset"].astype(np.int64)
+    channel, log_time, offset = found
+    offset = offset.astype(np.int64)
     order = np.argsort(offset, kind="stable")
-    offset, channel, log_time = offset[order], channel[order], entries["log_time"][order]
+    offset, channel, log_time = offset[order], channel[order], log_time[order]
     size = len(data)
     if offset[0] < 0 or offset[-1] + MESSAGE.itemsize > size or np.any(np.diff(offset) <= 0):
         return None
-    buf = np.frombuffer(data, np.uint8)
-    head = gather(buf, offset, MESSAGE.itemsize).view(MESSAGE).ravel()
+    head = at(data, MESSAGE, offset)
     length = head["length"]
     if (
         np.any(head["opcode"] != MESSAGE_OPCODE)
@@ -116,13 +121,15 @@ def message_table(data: bytes, index_records: bytes, chunk_index) -> MessageTabl
     ):
         return None
     end = offset + RECORD.itemsize + length.astype(np.int64)
-    starts = np.append(offset, size)
-    ends = np.insert(end, 0, 0)
-    gap = ends != starts
-    if np.any(ends > starts) or (
-        gap.any() and not _gaps_hold_no_messages(data, ends[gap], starts[gap])
-    ):
+    between = offset[1:] - end[:-1]  # bytes from each message to the next
+    if end[-1] > size or np.any(between < 0):
         return None
+    gap = between != 0
+    if offset[0] or end[-1] != size or gap.any():  # records other than messages in between
+        ends = np.concatenate([[0], end[:-1][gap], [end[-1]]])
+        starts = np.concatenate([[offset[0]], offset[1:][gap], [size]])
+        if not _gaps_hold_no_messages(data, ends, starts):
+            return None
     return MessageTable(
         channel=channel,
         log_time=log_time.astype(np.int64),
