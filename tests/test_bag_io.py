@@ -635,3 +635,26 @@ def test_read_series_in_one_pass_equals_one_topic_at_a_time():
         assert np.array_equal(many["/seat/excitation/frequency"][1], f) and f.size > 100
         with pytest.raises(BagError, match="not in bag"):
             reader.read_series(accel_topics=("/seat/floor/imu", "/nope"))
+
+
+@pytest.mark.unit
+def test_open_file_size_estimate_is_not_inflated_by_a_schema_in_the_first_chunk(tmp_path):
+    """record_bag splits at --max-bag-size on this estimate: a first chunk of one message
+    plus a ~5 kB schema used to read as a compression ratio of ~15, so the next file split
+    at a fifth of its size (seen on a loaded machine: 30 kB files for a 150 kB limit).
+    """
+    from seat_common.bag.metadata import TopicInfo
+    from seat_common.bag.storage_mcap import McapFileWriter
+
+    rng = np.random.default_rng(1)
+    w = McapFileWriter(tmp_path / "f.mcap", zstd=False, chunk_bytes=1 << 20)
+    channel = w.add_topic(TopicInfo("/t", "std_msgs/msg/String", msgdef="string data\n" * 400))
+    w.write(channel, 1, rng.bytes(300))
+    w.flush()  # the first chunk: one message and the schema and channel records
+    for i in range(200):
+        w.write(channel, 2 + i, rng.bytes(300))
+    estimate = w.size()
+    w.flush()
+    on_disk = (tmp_path / "f.mcap").stat().st_size
+    assert estimate == pytest.approx(on_disk, rel=0.15)
+    w.close()

@@ -114,13 +114,17 @@ class McapFileWriter:
         """Register the topic's schema (once per type) and channel; returns the channel id."""
         schema = self._schemas.get(topic.msgtype)
         if schema is None:
-            schema = self._writer.register_schema(
-                topic.msgtype, topic.encoding, topic.msgdef.encode("utf-8")
-            )
+            data = topic.msgdef.encode("utf-8")
+            # the Schema record goes into the open chunk too: counted as the messages are,
+            # or a first chunk of a few messages and a schema reads as a ratio > 1
+            self._pending += 23 + len(topic.msgtype) + len(topic.encoding) + len(data)
+            schema = self._writer.register_schema(topic.msgtype, topic.encoding, data)
             self._schemas[topic.msgtype] = schema
         meta = {"offered_qos_profiles": offered_qos_yaml(topic.offers)}
         if topic.digest:
             meta["topic_type_hash"] = topic.digest
+        self._pending += 25 + len(topic.name) + len(topic.serialization_format)
+        self._pending += sum(8 + len(k) + len(v) for k, v in meta.items())  # Channel record
         return self._writer.register_channel(topic.name, topic.serialization_format, schema, meta)
 
     def add_metadata(self, doc: dict) -> None:
