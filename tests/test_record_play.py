@@ -771,7 +771,10 @@ def test_record_split_sqlite3_by_duration_and_mcap_by_size_then_sigterm(graph, p
             assert all(f["duration"]["nanoseconds"] < 0.6e9 for f in info["files"])
         else:
             sizes = [(path / f).stat().st_size for f in files]
-            assert all(s >= 0.5 * 150000 for s in sizes[:-1]) and max(sizes) < 300000, (sizes, info["files"])
+            assert all(s >= 0.5 * 150000 for s in sizes[:-1]) and max(sizes) < 300000, (
+                sizes,
+                info["files"],
+            )
     node.destroy_publisher(imu_pub)
     node.destroy_publisher(seq_pub)
 
