@@ -896,8 +896,10 @@ def test_full_disk_and_overwrite(graph, procs, tmp_path):
 
 def test_play_1khz_timing(graph, procs, tmp_path):
     """A 1 kHz Imu bag played while a subscriber here timestamps the arrivals (DDS reception
-    time): the median |arrival - recorded| (constant latency removed) and the player's own
-    median |publish - due| are both within 2 ms.
+    time): the player's own median |publish - due| within 2 ms, the median |arrival -
+    recorded| (constant latency removed) within 10 ms: the arrival is timed by this
+    process's DDS thread, late by whatever else the machine runs (5 ms at load 10 on 2
+    cores); a player that sent in bursts would be off by the burst's length.
     """
     n = 3000
     stamps = 2000 * NS + np.arange(n, dtype=np.int64) * 1_000_000
@@ -921,7 +923,7 @@ def test_play_1khz_timing(graph, procs, tmp_path):
     recorded = np.array([m.header.stamp.sec * NS + m.header.stamp.nanosec for _, m in got])
     offset = arrival - recorded
     err_ms = np.abs(offset - np.median(offset)) / 1e6
-    assert np.median(err_ms) <= 2.0, np.median(err_ms)
+    assert np.median(err_ms) <= 10.0, np.median(err_ms)
     assert "median" in out and "p95" in out
 
 
