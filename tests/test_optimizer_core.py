@@ -212,12 +212,18 @@ def test_ga_improves_training_error_over_generations():
     assert best.shape == (2, 37)
 
 
-def test_bp_gradient_and_loss_reduction():
+def _three_networks():
+    """Toy data for 3 networks (seeded weights), the third trained on every other sample."""
     X, Y = _toy_data()
     w = torch.randn((3, 37), dtype=torch.float64, generator=torch.Generator().manual_seed(2))
     Yb = Y[None].repeat(3, 1, 1)
     mask = torch.ones(3, len(X), dtype=torch.float64)
     mask[2, ::2] = 0.0
+    return X, w, Yb, mask
+
+
+def test_bp_gradient_and_loss_reduction():
+    X, w, Yb, mask = _three_networks()
     loss, grad = gabp.loss_and_gradient(w, X, Yb, mask, 5)
     wa = w.clone().requires_grad_(True)
     la = gabp.batched_mse(wa[:, None, :], X, Yb, mask, 5)[:, 0]
@@ -234,11 +240,7 @@ def test_bp_gradient_and_loss_reduction():
 # else in the unit tier loads (gabp writes Adam out to avoid it): the reference check is slow.
 @pytest.mark.slow
 def test_bp_adam_is_torch_optim_adam():
-    X, Y = _toy_data()
-    w = torch.randn((3, 37), dtype=torch.float64, generator=torch.Generator().manual_seed(2))
-    Yb = Y[None].repeat(3, 1, 1)
-    mask = torch.ones(3, len(X), dtype=torch.float64)
-    mask[2, ::2] = 0.0
+    X, w, Yb, mask = _three_networks()
     st = gabp.GABPSettings(bp_epochs=30)
     w_ours, _, _ = gabp.backpropagate(w, X, Yb, mask, st)
     wt = w.clone().requires_grad_(True)
