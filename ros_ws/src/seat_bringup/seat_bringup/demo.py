@@ -43,7 +43,9 @@ INPUT_SEED = OPTIMIZER_SETTINGS["input_seed"].default  # the optimizer's EM real
 PAPER_PIPELINE = {"pipeline": "paper"}
 RETRYABLE = demo_nodes.RETRYABLE  # the services asked again (the tests read it here)
 QUEUE_S = 30.0  # wall seconds of samples DDS holds for a reader that is behind
-QUEUE_MAX = int(NODE_SETTINGS["qos_depth"].maximum or 100000)
+_QOS_DEPTH = NODE_SETTINGS["qos_depth"]
+assert _QOS_DEPTH.maximum is not None  # declared with a range (node_settings)
+QUEUE_MAX = int(_QOS_DEPTH.maximum)  # the analyzer refuses a deeper qos_depth
 RECORD_SLACK_S = 0.05  # analyzer record longer than the stage by more: it held older samples
 PEAK_VALUE = ("peak_transmissibility", "peak transmissibility")  # what a sweep must report
 SEAT_VALUE = ("seat_value", "SEAT")  # what a floor-input stage must report
