@@ -53,7 +53,9 @@ class Listener(BackgroundNode):
         self.lock = threading.Lock()
         self.diag: dict[str, tuple] = {}
         self.warnings: dict[str, set] = {"simulator": set(), "analyzer": set()}
-        self.collect = True  # note the non-OK statuses (off once the simulator is stopped)
+        self.collect = False  # note the non-OK statuses (from the start to the stop)
+        self.t0 = time.monotonic()
+        self.loss_times: list[tuple[float, int]] = []  # (run time s, missing floor samples)
         self.node.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, 50)
         self.start()
 
@@ -63,7 +65,12 @@ class Listener(BackgroundNode):
                 who = STATUSES.get(s.name)
                 if who:
                     level = s.level[0] if isinstance(s.level, bytes) else int(s.level)
-                    self.diag[who] = (level, s.message, {kv.key: kv.value for kv in s.values})
+                    values = {kv.key: kv.value for kv in s.values}
+                    self.diag[who] = (level, s.message, values)
+                    missing = int(values.get("missing_samples_floor", "0") or 0)
+                    seen = self.loss_times[-1][1] if self.loss_times else 0
+                    if self.collect and missing > seen and len(self.loss_times) < 50:
+                        self.loss_times.append((round(time.monotonic() - self.t0, 1), missing))
                     if level != 0 and self.collect:  # one entry per kind of message
                         self.warnings[who].add(re.sub(r"[0-9.]+", "N", s.message)[:200])
 
@@ -71,11 +78,16 @@ class Listener(BackgroundNode):
         with self.lock:
             return dict(self.diag.get(who, (0, "", {}))[2])
 
-    def stop_simulator(self) -> str:
-        client = self.node.create_client(Trigger, "/seat/simulator/stop")
+    def subscribed(self, count: int) -> bool:
+        """Whether every measured topic has at least `count` subscribers in the graph."""
+        return all(self.node.count_subscribers(t) >= count for t in TOPICS.values())
+
+    def trigger(self, service: str) -> str:
+        """Call a Trigger service of the simulator (start, stop); its message."""
+        client = self.node.create_client(Trigger, f"/seat/simulator/{service}")
         try:
             if not client.wait_for_service(timeout_sec=10.0):
-                return "no stop service"
+                return f"no {service} service"
             future = client.call_async(Trigger.Request())
             deadline = time.monotonic() + 10.0
             while not future.done() and time.monotonic() < deadline:
@@ -152,7 +164,8 @@ def run(args) -> dict:
     procs = {
         "simulator": start(
             "simulator",
-            ["--ros-args", "-p", f"rate:={args.rate}", "-p", "excitation:=random"],
+            ["--ros-args", "-p", f"rate:={args.rate}", "-p", "excitation:=random"]
+            + ["-p", "autostart:=false"],  # started once the analyzer and recorder listen
             work,
         ),
         "analyzer": start("analyzer", [], work),
@@ -163,10 +176,17 @@ def run(args) -> dict:
     rss = {name: [] for name in procs}
     try:
         deadline = time.monotonic() + 60.0
+        while not listener.subscribed(2):  # the analyzer and record_bag, on both topics
+            if time.monotonic() > deadline or any(p.poll() is not None for p in procs.values()):
+                raise SystemExit(f"bench_soak: the nodes did not come up (logs in {work})")
+            time.sleep(0.1)
+        listener.t0 = time.monotonic()
+        started = listener.trigger("start")
         while listener.values("analyzer").get("received_floor", "0") == "0":
             if time.monotonic() > deadline or any(p.poll() is not None for p in procs.values()):
                 raise SystemExit(f"bench_soak: the nodes did not come up (logs in {work})")
             time.sleep(0.1)
+        listener.collect = True  # the statuses from the first sample on
         t0 = time.monotonic()
         print(f"bench_soak: running {args.duration:g} s at {args.rate:g} Hz (logs in {work})")
         next_sample = t0
@@ -178,7 +198,7 @@ def run(args) -> dict:
             next_sample += args.rss_period
             time.sleep(max(0.0, next_sample - time.monotonic()))
         listener.collect = False
-        stopped = listener.stop_simulator()
+        stopped = listener.trigger("stop")
         settle(lambda: listener.values("analyzer").get("received_floor"))
         settle(lambda: listener.values("simulator").get("samples_published"))
         sim, ana = listener.values("simulator"), listener.values("analyzer")
@@ -193,6 +213,7 @@ def run(args) -> dict:
     out = {
         "duration_s": args.duration,
         "rate_hz": args.rate,
+        "simulator_start": started,
         "simulator_stop": stopped,
         "published": published,
         "simulator_backlog_skips": int(sim.get("backlog_skips", -1)),
@@ -217,6 +238,7 @@ def run(args) -> dict:
             if v
         },
         "non_ok_statuses": {k: sorted(v) for k, v in listener.warnings.items()},
+        "analyzer_losses_at": listener.loss_times,  # (s after the start, floor samples missing)
         "load_average": list(os.getloadavg()),
         "work": str(work),
     }
