@@ -301,3 +301,71 @@ def test_excitation_frequencies_at_once_leave_the_state_of_one_by_one(n, kind):
         assert np.array(many._hint_track).tobytes() == np.array(one._hint_track).tobytes()
         assert [type(x) for x in many._swept] == [type(x) for x in one._swept]
         assert np.array(many._swept).tobytes() == np.array(one._swept).tobytes()
+
+
+def _fields_of(res):
+    import dataclasses
+
+    return {f.name: getattr(res, f.name) for f in dataclasses.fields(res)}
+
+
+def test_transmissibility_fields_name_everything_fill_writes(random_case):
+    from seat_analysis import transmissibility
+    from seat_analysis.result import AnalysisResult
+
+    res = random_case[4]
+    blank, filled = AnalysisResult(), AnalysisResult()
+    transmissibility.fill(filled, res.spectrum, analysis.default_settings(), [np.inf, -np.inf])
+    written = {k for k, v in _fields_of(filled).items() if repr(v) != repr(_fields_of(blank)[k])}
+    assert written and written <= set(transmissibility.FIELDS)
+
+
+def _same(a, b) -> bool:
+    if isinstance(a, float) and isinstance(b, float):
+        return a == b or (np.isnan(a) and np.isnan(b))
+    return repr(a) == repr(b)
+
+
+def test_result_fits_once_per_estimate_and_equals_a_fresh_fit(monkeypatch):
+    """result() between two completed Welch segments reuses the peak/SDOF fits; every
+    result equals the one computed from scratch (spectrum, peak, damping, report, duration).
+    """
+    from seat_analysis import transmissibility
+
+    fs = 100.0
+    floor, _ = excitations.BandLimitedRandom(fs, 0.5, 20.0, 1.0, seed=5).generate(int(70 * fs))
+    seat = model.simulate(LINEAR_SEAT, floor, fs).cushion_acceleration
+    t = 1000.0 + np.arange(len(floor)) / fs
+    calls = []
+    real = transmissibility.fields
+    monkeypatch.setattr(transmissibility, "fields", lambda *a: calls.append(1) or real(*a))
+    a = analysis.SeatAnalysis()
+    step = int(3 * fs)
+    segments, checked = set(), 0
+    for k in range(0, len(t), step):
+        a.push("floor", t[k : k + step], floor[k : k + step] + G)
+        a.push("seat", t[k : k + step], seat[k : k + step] + G)
+        a.process()
+        res, again = a.result(), a.result()
+        segments.add(a.segments_done)
+        n = len(calls)
+        fresh = uncached_result(a)
+        del calls[n:]
+        for name, value in _fields_of(fresh).items():
+            assert _same(getattr(res, name), value), name
+            assert _same(getattr(again, name), value), name
+        checked += a.segments_done > 0
+    assert checked >= 10 and len(segments - {0}) >= 5
+    assert len(calls) == len(segments - {0})  # one fit per completed-segment count
+    a.configure({"coherence_threshold": 0.5})  # a setting fill reads: fitted again
+    assert a.result().report == uncached_result(a).report
+    assert len(calls) == len(segments - {0}) + 2
+
+
+def uncached_result(a):
+    """The result of the analysis's state, computed from scratch."""
+    import copy
+
+    b = copy.deepcopy(a)
+    b._transmissibility = None
+    return b.result()

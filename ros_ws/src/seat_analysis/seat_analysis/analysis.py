@@ -12,6 +12,8 @@ Settings: settings.analysis_settings() (the node's parameters, analyze_bag's -p)
 from __future__ import annotations
 
 import collections
+import copy
+import dataclasses
 import math
 
 import numpy as np
@@ -104,6 +106,7 @@ class SeatAnalysis:
         new = check_settings({**self.settings, **settings})
         changed = {k for k in new if new[k] != self.settings[k]}
         self.settings = new
+        self._transmissibility = None  # fill's fields depend on the settings
         if changed & RESTART_ALL:
             self._build_aligner()
         elif changed & RESTART_ESTIMATOR:
@@ -118,6 +121,7 @@ class SeatAnalysis:
             else None
         )
         self._estimator = None
+        self._transmissibility: tuple | None = None  # (key, fields), see _spectral_fields
         self._streams: comfort.WeightedStreams | None = None
         self._fs = None
         self._t_first = None
@@ -134,6 +138,7 @@ class SeatAnalysis:
 
     def _build_estimator(self, fs: float) -> None:
         self._estimator = estimator_for(self.settings, fs)
+        self._transmissibility = None
         if self._hint is not None:
             self._estimator.set_excitation_hint(self._hint)
 
@@ -294,11 +299,30 @@ class SeatAnalysis:
         if self._horizontal is not None:
             res.seat_axes = dict(self._horizontal.values())
         if self._estimator.samples >= self._estimator.nperseg:
-            spectrum = self._estimator.result()
-            if spectrum.n_segments >= 1:  # Welch: one complete segment (gaps break them)
-                transmissibility.fill(res, spectrum, s, self._swept)
+            for name, value in self._spectral_fields().items():
+                setattr(res, name, value)
+            if res.spectrum is not None:
+                res.spectrum = dataclasses.replace(
+                    res.spectrum, duration_s=self._estimator.duration_s
+                )
         metrics.fill_pairs(res, s)
         return res
+
+    def _spectral_fields(self) -> dict:
+        """transmissibility.fill's fields of the current estimate ({} before a complete Welch
+        segment: gaps break them), computed once per estimate (its peak and SDOF fits are
+        what a result costs): a Welch estimate changes only when a segment completes.
+        """
+        key = (self._estimator.version, tuple(self._swept))
+        if self._transmissibility is None or self._transmissibility[0] != key:
+            spectrum = self._estimator.result()
+            found = (
+                transmissibility.fields(spectrum, self.settings, self._swept)
+                if spectrum.n_segments >= 1
+                else {}
+            )
+            self._transmissibility = (key, found)
+        return copy.deepcopy(self._transmissibility[1])  # a result's fields are its own
 
     def assess(self, res: AnalysisResult, extra=()) -> tuple[str, str, list[str]]:
         """(level, message, warnings), level OK, WARN or ERROR (the node adds STALE);

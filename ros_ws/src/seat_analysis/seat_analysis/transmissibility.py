@@ -105,6 +105,29 @@ def report_rows(spec: spectral.Spectrum, settings: dict) -> list[dict]:
     ]
 
 
+FIELDS = (  # what `fill` writes
+    "spectrum",
+    "method",
+    "excitation",
+    "segments",
+    "search_band_hz",
+    "low_coherence_bins",
+    "resonance_frequency_hz",
+    "peak_transmissibility",
+    "coherence_at_peak",
+    "peak_at_band_edge",
+    "damping_ratio",
+    "report",
+)
+
+
+def fields(spec: spectral.Spectrum, settings: dict, swept) -> dict:
+    """`fill`'s fields of a result, name -> value."""
+    res = AnalysisResult()
+    fill(res, spec, settings, swept)
+    return {name: getattr(res, name) for name in FIELDS}
+
+
 def fill(res: AnalysisResult, spec: spectral.Spectrum, settings: dict, swept) -> None:
     """The transmissibility fields of `res` from a spectrum estimate."""
     res.spectrum = spec

@@ -144,6 +144,7 @@ class TransmissibilityEstimator:
         self._detector = SweepDetector(self._fs, nper / self._fs)
         self._samples = 0
         self._breaks = 0
+        self._epoch = getattr(self, "_epoch", 0) + 1  # see `version`
 
     def reset(self) -> None:
         """Clear all averages, buffers and the sweep detector (the excitation hint is kept)."""
@@ -153,6 +154,7 @@ class TransmissibilityEstimator:
         self._detector.reset()
         self._samples = 0
         self._breaks = 0
+        self._epoch += 1
 
     def set_resolution(self, resolution_hz: float) -> None:
         """Change the bin spacing [Hz]; restarts averaging cleanly (like ``reset()``).
@@ -278,6 +280,14 @@ class TransmissibilityEstimator:
     def n_breaks(self) -> int:
         """break_continuity() calls since the last reset."""
         return self._breaks
+
+    @property
+    def version(self) -> tuple:
+        """Equal between two calls only if `result()` is the same but for its duration_s: a
+        Welch estimate changes when a segment completes, a whole-record one with every sample.
+        """
+        m = self.active_method
+        return (self._epoch, m, self.excitation, self._welch.n if m == "welch" else self._samples)
 
     # ------------------------------------------------------------------ results
     def result(self, method: str | None = None) -> Spectrum:
