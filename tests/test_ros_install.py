@@ -138,6 +138,29 @@ def test_every_config_file_resolves_inside_the_install_space(install):
         assert Path(path).is_relative_to(prefix) and "/share/" in path, path
 
 
+def test_every_settings_file_is_read_from_the_install_space(install):
+    prefix, env = install
+    files = [
+        (".".join(path.parent.relative_to(SRC / pkg).parts), path.name)
+        for pkg in PACKAGES
+        for path in sorted((SRC / pkg / pkg).rglob("*.yaml"))
+    ]
+    assert len(files) > 10
+    out = run_plain(
+        env,
+        f"""
+        from importlib import resources
+        import seat_analysis.analysis, seat_optimizer.pipeline, seat_sim.simulation
+        for package, name in {files!r}:
+            print(resources.files(package) / name)
+        """,
+    )
+    paths = out.split()
+    assert len(paths) == len(files)
+    for path in paths:
+        assert Path(path).is_relative_to(prefix) and Path(path).is_file(), path
+
+
 def test_executables_are_found_through_the_ament_index(install):
     prefix, env = install
     out = run_plain(

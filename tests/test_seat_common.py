@@ -1,6 +1,7 @@
 """seat_common: the one settings schema and the one ROS 2 params file reader/writer."""
 
 import math
+import re
 
 import pytest
 
@@ -8,6 +9,7 @@ from seat_common import params_file as pf
 from seat_common.settings import (
     SettingSpec,
     check_setting,
+    load_specs,
     merge_settings,
     parse_overrides,
     parse_setting,
@@ -112,6 +114,72 @@ def test_settings_check_parse_merge():
     assert parse_overrides(["rate=700", "kind=b"], SPECS) == {"rate": 700.0, "kind": "b"}
     with pytest.raises(ValueError, match="given twice"):
         parse_overrides(["seed=1", "seed=2"], SPECS)
+
+
+SETTINGS_FILE = """\
+rate:
+  type: double
+  default: 500.0
+  unit: Hz
+  description: sample rate
+  minimum: 50.0
+  maximum: 2000.0
+seed: {type: int, default: 0, unit: '-', description: seed, minimum: 0, maximum: 10}
+loop: {type: bool, default: true, unit: '-', description: loop}
+kind: {type: string, default: a, unit: '-', description: kind}
+"""
+
+
+def test_settings_files_are_specs_and_their_faults_name_file_and_setting(tmp_path, monkeypatch):
+    package = tmp_path / "settings_file_package"
+    package.mkdir()
+    (package / "__init__.py").write_text("")
+    (package / "specs.yaml").write_text(SETTINGS_FILE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    specs = load_specs("settings_file_package", "specs.yaml", {"kind": {"choices": ("a", "b")}})
+    assert specs == SPECS and list(specs) == list(SPECS)
+    assert type(specs["seed"].maximum) is int and specs["kind"].choices == ("a", "b")
+    where = "settings file settings_file_package/bad.yaml"
+    for text, computed, words in [
+        ("- x", None, f"{where} must map setting names to their fields"),
+        ("x: 3", None, f"{where}, setting 'x' must be a mapping of its fields"),
+        ("x: {default: 1.0, unit: Hz, description: d}", None, "type must be one of bool, int"),
+        (
+            "x: {type: double, default: 1, unit: Hz, description: d}",
+            None,
+            "default 1 is not a double",
+        ),
+        (
+            "x: {type: int, default: 1, unit: '-', description: d, min: 0}",
+            None,
+            "unknown field(s) min",
+        ),
+        ("x: {type: int, default: 1, unit: '-'}", None, "setting 'x': no description"),
+        ("x: {type: int, default: 1, unit: 1, description: d}", None, "unit must be a string"),
+        (
+            "x: {type: int, default: 1, unit: '-', description: d, maximum: ten}",
+            None,
+            "maximum must",
+        ),
+        (
+            "x: {type: string, default: z, unit: '-', description: d, choices: [x, y]}",
+            None,
+            "quote",
+        ),
+        ("x: {type: int, unit: '-', description: d}", {"x": {"default": 1}}, None),
+        ("x: {type: int, default: 1, unit: '-', description: d}", {"x": {"default": 2}}, "in code"),
+        (
+            "x: {type: int, default: 1, unit: '-', description: d}",
+            {"y": {"default": 2}},
+            "no setting y",
+        ),
+    ]:
+        (package / "bad.yaml").write_text(text + "\n")
+        if words is None:
+            assert load_specs("settings_file_package", "bad.yaml", computed)["x"].default == 1
+            continue
+        with pytest.raises(ValueError, match=re.escape(words)):
+            load_specs("settings_file_package", "bad.yaml", computed)
 
 
 def test_seat_defaults_come_from_the_one_table():

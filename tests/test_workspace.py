@@ -104,3 +104,7 @@ def test_colcon_build_installs_packages_and_executables(colcon_dirs):
         for folder in ("config", "launch"):
             for path in (SRC / pkg / folder).glob("*"):
                 assert (install / pkg / "share" / pkg / folder / path.name).is_file(), path
+    for pkg in PACKAGES:  # every settings file (package data) beside its module
+        (site,) = (install / pkg / "lib").glob("python3.*/site-packages")
+        for path in (SRC / pkg / pkg).rglob("*.yaml"):
+            assert (site / path.relative_to(SRC / pkg)).is_file(), path

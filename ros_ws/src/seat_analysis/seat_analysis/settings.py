@@ -1,138 +1,21 @@
 """The analysis settings (the analyzer node's parameters, analyze_bag's -p): name, default,
-unit, range, description; the metrics' own settings are added from the metric registry.
+unit, range, description (settings.yaml); the metrics' own settings are added from the
+metric registry.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from seat_common.settings import SettingSpec, defaults, merge_settings
+from seat_common.settings import SettingSpec, defaults, load_specs, merge_settings
 
 from . import metrics, weighting
 from .condition.settings import CONDITION_SETTINGS
 
-_BASE: dict[str, SettingSpec] = {
-    s.name: s
-    for s in (
-        SettingSpec(
-            "rate_hz",
-            0.0,
-            "Hz",
-            "analysis sample rate; 0 = detect from the header stamps",
-            0.0,
-            10000.0,
-        ),
-        SettingSpec(
-            "resolution_hz",
-            0.05,
-            "Hz",
-            "frequency resolution of the spectra (Welch segment = 1/resolution seconds)",
-            0.005,
-            2.0,
-        ),
-        SettingSpec(
-            "window",
-            "hann",
-            "-",
-            "Welch segment window",
-            choices=("hann", "hamming", "blackman", "boxcar"),
-        ),
-        SettingSpec("overlap", 0.5, "1", "Welch segment overlap fraction", 0.0, 0.95),
-        SettingSpec(
-            "averaging",
-            "linear",
-            "-",
-            "linear (cumulative) or exponential (forgetting) averaging of segments",
-            choices=("linear", "exponential"),
-        ),
-        SettingSpec(
-            "forgetting_time_s", 60.0, "s", "time constant of exponential averaging", 1.0, 36000.0
-        ),
-        SettingSpec(
-            "method",
-            "auto",
-            "-",
-            "spectral method: auto (whole-record for sweeps, Welch otherwise), welch, whole_record",
-            choices=("auto", "welch", "whole_record"),
-        ),
-        SettingSpec(
-            "band_low_hz", 0.5, "Hz", "lower edge of the resonance search band", 0.05, 100.0
-        ),
-        SettingSpec(
-            "band_high_hz", 20.0, "Hz", "upper edge of the resonance search band", 0.1, 500.0
-        ),
-        SettingSpec(
-            "spectrum_max_hz",
-            30.0,
-            "Hz",
-            "highest frequency reported in the spectrum outputs",
-            0.5,
-            1000.0,
-        ),
-        SettingSpec(
-            "coherence_threshold",
-            0.8,
-            "1",
-            "bins below this coherence are flagged; WARN when the peak is below it",
-            0.0,
-            1.0,
-        ),
-        SettingSpec(
-            "peak_tr_limit",
-            0.0,
-            "1",
-            "WARN when peak transmissibility exceeds it (0 = no limit)",
-            0.0,
-            100.0,
-        ),
-        SettingSpec(
-            "weighting",
-            "Wk",
-            "-",
-            "ISO 2631-1 frequency weighting of a_w, VDV, MTVV and SEAT",
-            choices=tuple(weighting.WEIGHTINGS),
-        ),
-        SettingSpec(
-            "exposure_axes",
-            "z",
-            "-",
-            "seat axes of the daily exposure: z (the analysed stream, Wk) or xyz (also the "
-            "seat message's x and y, Wd, k = 1.4)",
-            choices=("z", "xyz"),
-        ),
-        SettingSpec(
-            "dc_cutoff_hz",
-            0.1,
-            "Hz",
-            "high-pass removing gravity/DC from both streams",
-            0.005,
-            0.45,
-        ),
-        SettingSpec(
-            "max_interp_gap_s",
-            0.0,
-            "s",
-            "longest stamp gap interpolated through "
-            "(0 = 5 sample periods); longer gaps end the segment",
-            0.0,
-            10.0,
-        ),
-        SettingSpec(
-            "latency_s",
-            5.0,
-            "s",
-            "largest lead of one stream over the other before the lagging one is treated as a gap",
-            0.1,
-            600.0,
-        ),
-        SettingSpec(
-            "report_frequencies_hz",
-            "1,2,3,4,5,6,7,8,9,10",
-            "Hz",
-            "comma-separated frequencies of the transmissibility report table",
-        ),
-    )
-}
+_BASE = load_specs(
+    "seat_analysis", "settings.yaml", {"weighting": {"choices": tuple(weighting.WEIGHTINGS)}}
+)
+
 # settings whose change restarts the averaging (a new estimator / new aligner)
 RESTART_ESTIMATOR = {
     "resolution_hz",

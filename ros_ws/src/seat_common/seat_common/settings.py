@@ -1,12 +1,16 @@
 """One schema for every declared setting (seat parameters, run, analysis, optimizer and node
-settings): name, default, unit, range, description; checks and parsing with one-line reasons.
+settings): name, default, unit, range, description; the tables as package-data YAML files
+(`load_specs`); checks and parsing with one-line reasons.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
+from importlib import resources
+
+from .params_file import load_yaml
 
 Value = bool | int | float | str
 
@@ -29,9 +33,70 @@ class SettingSpec:
 Specs = Mapping[str, SettingSpec]
 
 
-def spec_table(*specs: SettingSpec) -> dict[str, SettingSpec]:
-    """name -> spec, in the given order."""
-    return {s.name: s for s in specs}
+# a settings file's `type`: the ROS 2 parameter type names (generate_parameter_library's)
+TYPES: dict[str, type] = {"bool": bool, "int": int, "double": float, "string": str}
+_FIELDS = {f.name for f in fields(SettingSpec)} - {"name"}
+_REQUIRED = ("default", "unit", "description")
+
+
+def load_specs(
+    package: str, resource: str, computed: Mapping[str, Mapping[str, object]] | None = None
+) -> dict[str, SettingSpec]:
+    """name -> SettingSpec of a settings file: the YAML `resource` of `package` (package data),
+    in the file's order. A setting is a mapping of its fields, as generate_parameter_library
+    declares a ROS 2 parameter: `type` (bool, int, double or string; the default must be one),
+    `default`, `unit`, `description` and, where they apply, `minimum`, `maximum`, `choices`,
+    `read_only` (scalars typed as rcl types them). `computed`: by setting name, the fields
+    that code gives (a registry's names as choices, a constant the code also uses as default);
+    the file leaves them out. ValueError naming the file and the setting.
+    """
+    where = f"settings file {package}/{resource}"
+    with resources.as_file(resources.files(package) / resource) as path:
+        doc = load_yaml(path, "settings file")
+    if not isinstance(doc, dict):
+        raise ValueError(f"{where} must map setting names to their fields")
+    given = dict(computed or {})
+    unknown = sorted(set(given) - set(doc))
+    if unknown:
+        raise ValueError(f"{where} has no setting {', '.join(unknown)} (fields given in code)")
+    return {
+        name: _file_spec(name, entry, given.get(name, {}), f"{where}, setting '{name}'")
+        for name, entry in doc.items()
+    }
+
+
+def _file_spec(name: str, entry, computed: Mapping[str, object], where: str) -> SettingSpec:
+    if not isinstance(entry, dict):
+        raise ValueError(f"{where} must be a mapping of its fields")
+    twice = sorted(set(entry) & set(computed))
+    if twice:
+        raise ValueError(f"{where}: {', '.join(twice)} given in the file and in code")
+    values = {**entry, **computed}
+    type_name = values.pop("type", None)
+    if type_name not in TYPES:
+        raise ValueError(f"{where}: type must be one of {', '.join(TYPES)}, got {type_name!r}")
+    unknown = sorted(set(values) - _FIELDS)
+    if unknown:
+        raise ValueError(f"{where}: unknown field(s) {', '.join(unknown)}")
+    missing = [f for f in _REQUIRED if f not in values]
+    if missing:
+        raise ValueError(f"{where}: no {', '.join(missing)}")
+    if type(values["default"]) is not TYPES[type_name]:
+        raise ValueError(f"{where}: default {values['default']!r} is not a {type_name}")
+    for text in ("unit", "description"):
+        if not isinstance(values[text], str):
+            raise ValueError(f"{where}: {text} must be a string, got {values[text]!r}")
+    for bound in ("minimum", "maximum"):
+        value = values.get(bound)
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int | float)):
+            raise ValueError(f"{where}: {bound} must be a number, got {value!r}")
+    for names in ("choices", "kinds"):
+        if values.get(names) is None:
+            continue
+        if not all(isinstance(v, str) for v in values[names]):
+            raise ValueError(f"{where}: {names} must be strings (quote y, n, on, ...)")
+        values[names] = tuple(values[names])
+    return SettingSpec(name, **values)
 
 
 def defaults(specs: Specs) -> dict:

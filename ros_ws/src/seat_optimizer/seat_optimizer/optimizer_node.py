@@ -32,7 +32,7 @@ from seat_common.ros import (
     stage_parameters,
     watch_parameters,
 )
-from seat_common.settings import SettingSpec, check_setting, spec_table
+from seat_common.settings import SettingSpec, check_setting, load_specs
 from seat_common.topics import DEFAULT_NAMESPACE
 
 from . import pipeline
@@ -57,35 +57,7 @@ CANCEL_WAIT_S = 5.0  # cancel answers once the run stopped, or after this long
 SHUTDOWN_WAIT_S = 2.0  # destroy_node waits this long for a cancelled run to stop
 EXECUTOR_THREADS = 4
 
-NODE_SETTINGS: dict[str, SettingSpec] = spec_table(
-    SettingSpec(
-        "simulator_node",
-        "/seat/simulator",
-        "-",
-        "node whose set_parameters "
-        "service `apply` calls (relative names resolve in this node's namespace)",
-    ),
-    SettingSpec(
-        "apply_timeout_s",
-        5.0,
-        "s",
-        "how long `apply` waits for the simulator's "
-        "set_parameters service to come up and to answer",
-        0.1,
-        600.0,
-    ),
-    SettingSpec(
-        "progress_rate_hz",
-        10.0,
-        "Hz",
-        "maximum rate of optimizer/progress "
-        "within a stage (the first report of a stage and the final state are "
-        "always published)",
-        0.1,
-        100.0,
-    ),
-    SettingSpec("diagnostics_period_s", 1.0, "s", "period of the /diagnostics status", 0.1, 60.0),
-)
+NODE_SETTINGS: dict[str, SettingSpec] = load_specs("seat_optimizer", "optimizer_node.yaml")
 _ALL_SPECS = {**OPTIMIZER_SETTINGS, **NODE_SETTINGS}
 
 

@@ -15,7 +15,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from seat_common import settings as _settings
-from seat_common.settings import SettingSpec
+from seat_common.settings import SettingSpec, load_specs
 
 from . import excitations
 from .excitations import load_replay
@@ -49,56 +49,10 @@ HISTORY_DEPTH = 1000
 MAX_TICK_SAMPLES = HISTORY_DEPTH // 2
 
 
-_RATE = SettingSpec(
-    "rate",
-    500.0,
-    "Hz",
-    "sample rate of the simulation and of every published sample",
-    50.0,
-    2000.0,
-)
 _DEFAULT_KIND = "rms_sweep"
-_LOOP = SettingSpec(
-    "loop",
-    True,
-    "-",
-    "restart a finite excitation (sweeps, replay) when it ends; false: the floor rests "
-    "after the end",
-)
-_NODE_SETTINGS = (
-    SettingSpec(
-        "realtime",
-        True,
-        "-",
-        "true: publish in step with the clock; false: run "
-        "speed_factor times faster and publish the simulated time on /clock",
-    ),
-    SettingSpec(
-        "speed_factor",
-        10.0,
-        "1",
-        "simulated seconds per wall-clock second when realtime is false",
-        0.01,
-        1000.0,
-    ),
-    SettingSpec(
-        "tick_period",
-        0.02,
-        "s",
-        "publishing period: the samples due are published in one batch per tick",
-        0.001,
-        1.0,
-    ),
-    SettingSpec(
-        "autostart",
-        True,
-        "-",
-        "start publishing at launch (else wait for the start service)",
-        read_only=True,
-    ),
-    SettingSpec("floor_frame_id", "floor_imu_link", "-", "header.frame_id of floor/imu"),
-    SettingSpec("cushion_frame_id", "cushion_imu_link", "-", "header.frame_id of cushion/imu"),
-)
+# simulation.yaml: rate, loop (every kind's) and the node's own settings
+_OWN = load_specs("seat_sim", "simulation.yaml")
+_RUN = ("rate", "loop")
 
 
 def run_settings() -> dict[str, SettingSpec]:
@@ -110,14 +64,13 @@ def run_settings() -> dict[str, SettingSpec]:
     selector = SettingSpec(
         "excitation", _DEFAULT_KIND, "-", f"floor input: {summaries}", choices=kinds, kinds=kinds
     )
-    own = {s.name: s for s in (_RATE, selector, _LOOP, *_NODE_SETTINGS)}
     table = excitations.settings_table()
-    clash = sorted(set(own) & set(table))
+    clash = sorted({*_OWN, selector.name} & set(table))
     if clash:
         raise ValueError(f"an excitation declares run setting(s) {', '.join(clash)} of the run")
-    loop = dataclasses.replace(_LOOP, kinds=kinds)
-    head = {"rate": _RATE, "excitation": selector}
-    return {**head, **table, "loop": loop, **{s.name: s for s in _NODE_SETTINGS}}
+    loop = dataclasses.replace(_OWN["loop"], kinds=kinds)
+    node = {name: spec for name, spec in _OWN.items() if name not in _RUN}
+    return {"rate": _OWN["rate"], "excitation": selector, **table, "loop": loop, **node}
 
 
 def check_tick(rate_hz: float, tick_period_s: float) -> None:

@@ -9,41 +9,27 @@ from __future__ import annotations
 import functools
 import math
 
-from seat_common.settings import SettingSpec
+from seat_common.settings import SettingSpec, load_specs
 
 from .. import exposure as ex
 from .registry import Metric, metric, register
 
-DAILY_EXPOSURE_H = SettingSpec(
-    "daily_exposure_h",
-    8.0,
-    "h",
-    "daily exposure duration T of A(8) and the daily VDV (Directive 2002/44/EC)",
-    0.01,
-    24.0,
+# exposure.yaml; the defaults of the Directive's values: seat_analysis.exposure's constants
+_SETTINGS = load_specs(
+    "seat_analysis.metrics",
+    "exposure.yaml",
+    {
+        "a8_action_mps2": {"default": ex.A8_ACTION_MPS2},
+        "a8_limit_mps2": {"default": ex.A8_LIMIT_MPS2},
+        "vdv_action_mps175": {"default": ex.VDV_ACTION_MPS175},
+        "vdv_limit_mps175": {"default": ex.VDV_LIMIT_MPS175},
+    },
 )
-A8_ACTION = SettingSpec(
-    "a8_action_mps2", ex.A8_ACTION_MPS2, "m/s^2", "A(8) exposure action value", 0.01, 10.0
-)
-A8_LIMIT = SettingSpec(
-    "a8_limit_mps2", ex.A8_LIMIT_MPS2, "m/s^2", "A(8) exposure limit value", 0.01, 10.0
-)
-VDV_ACTION = SettingSpec(
-    "vdv_action_mps175",
-    ex.VDV_ACTION_MPS175,
-    "m/s^1.75",
-    "daily VDV exposure action value",
-    0.1,
-    200.0,
-)
-VDV_LIMIT = SettingSpec(
-    "vdv_limit_mps175",
-    ex.VDV_LIMIT_MPS175,
-    "m/s^1.75",
-    "daily VDV exposure limit value",
-    0.1,
-    200.0,
-)
+DAILY_EXPOSURE_H = _SETTINGS["daily_exposure_h"]
+A8_ACTION = _SETTINGS["a8_action_mps2"]
+A8_LIMIT = _SETTINGS["a8_limit_mps2"]
+VDV_ACTION = _SETTINGS["vdv_action_mps175"]
+VDV_LIMIT = _SETTINGS["vdv_limit_mps175"]
 VALUES = (A8_ACTION, A8_LIMIT, VDV_ACTION, VDV_LIMIT)
 
 

@@ -15,7 +15,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from seat_common.settings import SettingSpec
+from seat_common.settings import SettingSpec, load_specs
 from seat_sim.params import SeatParams
 
 from ..parsing import parse_list
@@ -25,9 +25,6 @@ from .base import Constraint, Problem, Quantity
 from .comfort_model import OUTPUT_KEYS, ComfortModel, DampingTest
 from .floor_input import FloorInput, floor_input, is_em_class
 from .seat_model import base_seat_from_settings
-
-ISO7096_OCCUPANTS = "52,103"  # kg: light 52-55 kg, heavy 98-103 kg test persons (ISO 7096 8.3)
-PATHS = ("time_domain", "linearised")
 
 SEAT = Quantity("seat", "1", "SEAT", "SEAT (ISO 10326-1, Wk) under the input, worst occupant")
 TRAVEL = Quantity(
@@ -49,65 +46,7 @@ ZETA = {
 }
 F_RES = Quantity("f_hz", "Hz", "f", "ISO 7096 damping test: resonance frequency")
 
-_S = SettingSpec
-SETTINGS = (
-    _S(
-        "input",
-        "EM3",
-        "-",
-        "comfort: floor input, an ISO 7096 input spectral class EM1..EM9 or a rosbag2 bag "
-        "directory holding the vehicle's floor acceleration",
-    ),
-    _S("input_topic", "/seat/floor/imu", "-", "comfort: floor Imu topic of an input bag (z axis)"),
-    _S("input_rate_hz", 200.0, "Hz", "comfort: rate of the time-domain model", 100.0, 2000.0),
-    _S(
-        "input_duration_s",
-        300.0,
-        "s",
-        "comfort: length of the realised EM class record (a bag: its own length)",
-        20.0,
-        3600.0,
-    ),
-    _S("input_seed", 1, "-", "comfort: seed of the EM class realisation", 0, 2**31 - 1),
-    _S(
-        "occupant_masses_kg",
-        ISO7096_OCCUPANTS,
-        "kg",
-        "comfort: comma-separated occupant masses on the cushion; each measure is its worst "
-        "case over them (ISO 7096 light and heavy test persons)",
-    ),
-    _S(
-        "comfort_evaluation",
-        "time_domain",
-        "-",
-        "comfort: true model, time_domain (friction model simulated under the input and "
-        "the damping test's dwell) or linearised (equivalent linearisation and harmonic "
-        "balance; the fast path, vectorised for a reference front)",
-        choices=PATHS,
-    ),
-    _S("damping_test_mass_kg", 75.0, "kg", "ISO 7096 damping test: inert mass", 20.0, 200.0),
-    _S(
-        "damping_test_amplitude_mm",
-        20.0,
-        "mm",
-        "damping test: floor displacement amplitude (40 % of the +-50 mm stroke peak to peak)",
-        1.0,
-        100.0,
-    ),
-    _S("tr_limit", 1.5, "1", "damping test: largest transmissibility at resonance", 1.0, 5.0),
-    _S(
-        "sag_limit_mm",
-        40.0,
-        "mm",
-        "largest static cushion sag under the heaviest occupant (half of an 80 mm cushion)",
-        1.0,
-        200.0,
-    ),
-    _S(
-        "damping_ratio_min", 0.05, "1", "smallest damping ratio of suspension and cushion", 0.0, 2.0
-    ),
-    _S("damping_ratio_max", 1.0, "1", "largest damping ratio of suspension and cushion", 0.1, 5.0),
-)
+SETTINGS = tuple(load_specs("seat_optimizer.problems", "comfort.yaml").values())
 
 
 def _cached_input(spec, topic, fs, duration_s, seed) -> FloorInput:

@@ -10,7 +10,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from seat_common.settings import SettingSpec
+from seat_common.settings import SettingSpec, load_specs
 from seat_sim.params import SeatParams
 
 from ..space import DesignSpace, design_of, space_from_settings
@@ -44,26 +44,8 @@ class PaperProblem(Problem):
     name: ClassVar[str] = "paper"
     summary: ClassVar[str] = "the paper's peak TR and resonance frequency f, no constraints"
     pipeline: ClassVar[str] = "paper"  # Table 3's GA-BP unless asked otherwise
-    settings: ClassVar[tuple[SettingSpec, ...]] = (
-        SettingSpec(
-            "sweep_rate_hz",
-            200.0,
-            "Hz",
-            "coulomb: sample rate of the simulated rig sweep",
-            50.0,
-            2000.0,
-        ),
-        SettingSpec(
-            "sweep_duration_s", 120.0, "s", "coulomb: length of the rig sweep", 10.0, 3600.0
-        ),
-        SettingSpec(
-            "sweep_rms_mps2",
-            2.0,
-            "m/s^2",
-            "coulomb: floor acceleration r.m.s. of the sweep (Table 2: 2)",
-            0.01,
-            50.0,
-        ),
+    settings: ClassVar[tuple[SettingSpec, ...]] = tuple(
+        load_specs("seat_optimizer.problems", "paper.yaml").values()
     )
     objectives: ClassVar[tuple[Quantity, ...]] = (
         Quantity("tr", "1", "TR", "peak transmissibility of the cushion response"),

@@ -12,7 +12,7 @@ from dataclasses import field, make_dataclass
 import numpy as np
 import torch
 
-from seat_common.settings import SettingSpec, spec_table
+from seat_common.settings import load_specs
 
 from ..cancel import Cancel, check_cancel
 from .base import Progress
@@ -22,106 +22,7 @@ MAX_TENSOR_ELEMENTS = 5e7  # GA: networks x population x samples x hidden (float
 MAX_GA_WORK = 2e10  # GA: that x generations
 MAX_BP_WORK = 5e10  # BP: networks x samples x hidden x epochs
 
-GABP_SETTINGS = spec_table(
-    SettingSpec(
-        "hidden_neurons",
-        5,
-        "-",
-        "hidden layer size of the 4-H-2 network (paper: 5, 37 weights)",
-        1,
-        64,
-    ),
-    SettingSpec(
-        "ga_population", 50, "-", "GA population of network weight vectors (Table 3: 50)", 4, 10000
-    ),
-    SettingSpec("ga_generations", 100, "-", "GA generations (Table 3: 100)", 0, 100000),
-    SettingSpec(
-        "ga_crossover",
-        0.8,
-        "1",
-        "probability that a pair of GA parents is recombined (Table 3: 0.8)",
-        0.0,
-        1.0,
-    ),
-    SettingSpec(
-        "ga_mutation",
-        0.1,
-        "1",
-        "probability that each gene of a GA child is mutated (Table 3: 0.1)",
-        0.0,
-        1.0,
-    ),
-    SettingSpec(
-        "bp_epochs",
-        1000,
-        "-",
-        "backpropagation epochs from the best GA individual (Table 3: 1000)",
-        0,
-        1000000,
-    ),
-    SettingSpec(
-        "learning_rate", 0.01, "1", "backpropagation learning rate (Table 3: 0.01)", 1e-6, 10.0
-    ),
-    SettingSpec(
-        "bp_optimizer",
-        "adam",
-        "-",
-        "adam (torch.optim.Adam's update) or sgd (plain "
-        "gradient descent) on the mean squared error",
-        choices=("adam", "sgd"),
-    ),
-    SettingSpec(
-        "gabp_input_scale",
-        "log",
-        "-",
-        "GA-BP inputs normalised to [-1, 1] on a log scale of the design bounds (a natural "
-        "frequency goes as sqrt(K / m), a damping ratio as C / sqrt(K m): near-linear in "
-        "log K, log C), or linearly (the paper's mapminmax)",
-        choices=("log", "linear"),
-    ),
-    SettingSpec(
-        "gabp_output_transform",
-        "log",
-        "-",
-        "GA-BP models log y of every output positive on all training samples (so a "
-        "prediction is positive), or the values as they are (none, the paper's way)",
-        choices=("log", "none"),
-    ),
-    SettingSpec(
-        "gabp_output_layer",
-        "bounded",
-        "-",
-        "GA-BP output layer: bounded (B tanh(a / B), B = 1.25: a prediction stays within the "
-        "training range widened by 12.5 % of its span each side, in the transformed units) "
-        "or linear (the paper's)",
-        choices=("bounded", "linear"),
-    ),
-    SettingSpec(
-        "gabp_weight_decays",
-        "0,1e-4,1e-3,1e-2",
-        "1",
-        "candidate L2 penalties on the network weights (times their mean square, added to "
-        "the normalised MSE); the one with the lowest k-fold validation error is used",
-    ),
-    SettingSpec(
-        "gabp_selection_folds",
-        5,
-        "-",
-        "k of the cross-validation that chooses the weight decay and the number of BP "
-        "epochs (early stopping) on the training samples (0: the first decay, all epochs)",
-        0,
-        50,
-    ),
-    SettingSpec(
-        "gabp_ensemble",
-        5,
-        "-",
-        "GA-BP networks trained on all samples with different seeds; the prediction is "
-        "their mean, their spread the predictive sd NSGA-II sees (1: one network, no sd)",
-        1,
-        50,
-    ),
-)
+GABP_SETTINGS = load_specs("seat_optimizer.surrogates", "gabp.yaml")  # defaults: Table 3
 
 # GABPSettings(hidden_neurons=5, ga_population=50, ...): the table's settings and defaults
 GABPSettings = make_dataclass(

@@ -13,7 +13,7 @@ import scipy.linalg
 import scipy.linalg.lapack as _lapack
 import scipy.optimize
 
-from seat_common.settings import SettingSpec
+from seat_common.settings import load_specs
 
 from ..blas import single_threaded_blas
 from . import register_surrogate
@@ -161,23 +161,10 @@ class GPSurrogate(Surrogate):
     name = "gp"
     summary = "exact Gaussian process (ARD kernel, marginal-likelihood fit)"
     has_std = True
-    settings = (
-        SettingSpec(
-            "gp_kernel",
-            "matern32",
-            "-",
-            "GP kernel (ARD); TR is the larger of two modal "
-            "peaks, with kinks where they swap, which the rougher Matern-3/2 follows best",
-            choices=GP_KERNELS,
-        ),
-        SettingSpec("gp_restarts", 3, "-", "random restarts of the GP hyperparameter fit", 0, 50),
-        SettingSpec(
-            "gp_output_transform",
-            "log",
-            "-",
-            "GP models log(TR), log(f) or the values",
-            choices=("log", "none"),
-        ),
+    settings = tuple(
+        load_specs(
+            "seat_optimizer.surrogates", "gp.yaml", {"gp_kernel": {"choices": GP_KERNELS}}
+        ).values()
     )
 
     def __init__(

@@ -13,7 +13,7 @@ from typing import ClassVar
 import numpy as np
 from scipy import integrate, signal
 
-from seat_common.settings import SettingSpec
+from seat_common.settings import load_specs
 from seat_common.validation import positive_number as _positive
 
 from .base import integer
@@ -53,9 +53,9 @@ ISO7096_CLASSES: dict[str, dict] = {
     "EM9": _em(4, 3.5,       2, 4.0,       2.10, 1.63),
 }  # fmt: skip
 
-EM_CLASS = SettingSpec(
-    "em_class", "EM1", "-", "ISO 7096 input spectral class", choices=tuple(ISO7096_CLASSES)
-)
+EM_CLASS = load_specs(
+    "seat_sim.excitations", "iso7096.yaml", {"em_class": {"choices": tuple(ISO7096_CLASSES)}}
+)["em_class"]
 
 
 def _em_class(em_class) -> tuple[str, dict]:

@@ -9,7 +9,7 @@ import numpy as np
 from scipy import signal
 from scipy.interpolate import CubicSpline
 
-from seat_common.settings import SettingSpec
+from seat_common.settings import load_specs
 from seat_common.validation import positive_number as _positive
 
 from .base import Excitation
@@ -69,20 +69,7 @@ class ReplayExcitation(Excitation):
     name = "replay"
     position = 60
     summary = "from a bag"
-    run_settings = (
-        SettingSpec(
-            "replay_bag",
-            "",
-            "-",
-            "rosbag2 bag (directory, .mcap or .db3) holding the floor acceleration to replay",
-        ),
-        SettingSpec(
-            "replay_topic",
-            "/seat/floor/imu",
-            "-",
-            "sensor_msgs/Imu or geometry_msgs/AccelStamped topic in replay_bag, z axis",
-        ),
-    )
+    run_settings = tuple(load_specs("seat_sim.excitations", "replay.yaml").values())
 
     def __init__(
         self,

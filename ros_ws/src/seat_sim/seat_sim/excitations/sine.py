@@ -7,7 +7,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from seat_common.settings import SettingSpec
+from seat_common.settings import load_specs
 from seat_common.validation import nonnegative_number as _nonnegative
 from seat_common.validation import positive_number as _positive
 
@@ -16,7 +16,7 @@ from .base import Excitation, below_nyquist, settings_below_nyquist
 from .common import AMPLITUDE_MM
 from .registry import register
 
-FREQUENCY = SettingSpec("frequency", 2.0, "Hz", "sine dwell frequency", 0.01, 500.0)
+FREQUENCY = load_specs("seat_sim.excitations", "sine.yaml")["frequency"]
 
 
 @register
