@@ -189,7 +189,7 @@ def test_ga_population_batched_equals_per_individual():
     Yb = Y[None].repeat(3, 1, 1)
     mask = torch.ones(3, len(X), dtype=torch.float64)
     mask[1, :5] = 0.0
-    batched = gabp.batched_mse(pop, X, Yb, mask, 5)
+    batched = gabp.batched_mse(pop, gabp.TrainingBatch(X, Yb, mask, 5))
     assert batched.shape == (3, 50)
     for m in range(3):
         keep = mask[m] > 0
@@ -204,7 +204,8 @@ def test_ga_improves_training_error_over_generations():
     st = gabp.GABPSettings(ga_generations=60)
     g = torch.Generator().manual_seed(1)
     mask = torch.ones(2, len(X), dtype=torch.float32)
-    best, hist = gabp.genetic_search(X.float(), Y[None].repeat(2, 1, 1).float(), mask, st, g)
+    batch = gabp.TrainingBatch(X.float(), Y[None].repeat(2, 1, 1).float(), mask, st.hidden_neurons)
+    best, hist = gabp.genetic_search(batch, st, g)
     hist = hist.numpy()
     assert hist.shape == (2, 61)
     assert np.all(np.diff(hist, axis=1) <= 1e-7)  # elitism: never worse
@@ -219,19 +220,19 @@ def _three_networks():
     Yb = Y[None].repeat(3, 1, 1)
     mask = torch.ones(3, len(X), dtype=torch.float64)
     mask[2, ::2] = 0.0
-    return X, w, Yb, mask
+    return w, gabp.TrainingBatch(X, Yb, mask, 5)
 
 
 def test_bp_gradient_and_loss_reduction():
-    X, w, Yb, mask = _three_networks()
-    loss, grad = gabp.loss_and_gradient(w, X, Yb, mask, 5)
+    w, batch = _three_networks()
+    loss, grad = gabp.loss_and_gradient(w, batch)
     wa = w.clone().requires_grad_(True)
-    la = gabp.batched_mse(wa[:, None, :], X, Yb, mask, 5)[:, 0]
+    la = gabp.batched_mse(wa[:, None, :], batch)[:, 0]
     la.sum().backward()
     assert_close(loss, la.detach())
     assert_close(grad, wa.grad)
     # and BP reduces the loss
-    _, hist, _ = gabp.backpropagate(w, X, Yb, mask, gabp.GABPSettings(bp_epochs=300))
+    _, hist, _ = gabp.backpropagate(w, batch, gabp.GABPSettings(bp_epochs=300))
     assert hist.shape == (3, 301)
     assert np.all(hist[:, -1].numpy() < 0.3 * hist[:, 0].numpy())
 
@@ -240,14 +241,14 @@ def test_bp_gradient_and_loss_reduction():
 # else in the unit tier loads (gabp writes Adam out to avoid it): the reference check is slow.
 @pytest.mark.slow
 def test_bp_adam_is_torch_optim_adam():
-    X, w, Yb, mask = _three_networks()
+    w, batch = _three_networks()
     st = gabp.GABPSettings(bp_epochs=30)
-    w_ours, _, _ = gabp.backpropagate(w, X, Yb, mask, st)
+    w_ours, _, _ = gabp.backpropagate(w, batch, st)
     wt = w.clone().requires_grad_(True)
     opt = torch.optim.Adam([wt], lr=0.01)
     for _ in range(30):
         opt.zero_grad()
-        gabp.batched_mse(wt[:, None, :], X, Yb, mask, 5)[:, 0].sum().backward()
+        gabp.batched_mse(wt[:, None, :], batch)[:, 0].sum().backward()
         opt.step()
     assert_close(w_ours, wt.detach())
 

@@ -60,9 +60,10 @@ def test_bounded_output_and_weight_decay_gradients_are_autograds():
     mask[1, :6] = 0.0
     decay = torch.tensor([0.0, 1e-2, 0.3], dtype=torch.float64)
     val = 1.0 - mask
-    loss, grad, v = gabp.loss_and_gradient(w, X, Y, mask, 5, True, decay, val)
+    batch = gabp.TrainingBatch(X, Y, mask, 5, True, decay)
+    loss, grad, v = gabp.loss_and_gradient(w, batch, val)
     wa = w.clone().requires_grad_(True)
-    la = gabp.batched_mse(wa[:, None, :], X, Y, mask, 5, True, decay)[:, 0]
+    la = gabp.batched_mse(wa[:, None, :], batch)[:, 0]
     la.sum().backward()
     assert_close(loss, la.detach())
     assert_close(grad, wa.grad)

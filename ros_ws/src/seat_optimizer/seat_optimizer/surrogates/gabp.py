@@ -7,7 +7,7 @@ one batch. The surrogate built on it: gabp_surrogate.py; the algorithm: docs/opt
 from __future__ import annotations
 
 import math
-from dataclasses import field, make_dataclass
+from dataclasses import dataclass, field, make_dataclass
 
 import numpy as np
 import torch
@@ -86,26 +86,33 @@ def batched_forward(
     return output_layer(torch.einsum("mpnh,mpho->mpno", H, W2) + b2[:, :, None, :], bounded)
 
 
-def batched_mse(
-    genomes: torch.Tensor,
-    X: torch.Tensor,
-    Y: torch.Tensor,
-    mask: torch.Tensor,
-    hidden: int,
-    bounded: bool = False,
-    decay: torch.Tensor | None = None,
-) -> torch.Tensor:
-    """Training loss of every individual of every network, shape (M, P): the MSE over the
-    network's samples, plus decay (M,) x the mean square weight when given.
-
-    Y (M, n, n_out) normalised targets (per network), mask (M, n) 1 for training samples.
+@dataclass(frozen=True)
+class TrainingBatch:
+    """What M networks are trained on, together: X (n, n_in) normalised inputs (shared),
+    Y (M, n, n_out) normalised targets (per network), mask (M, n) 1 for training samples,
+    the hidden layer size, the output layer (`bounded`) and the weight decay (M,) or None.
     """
-    out = batched_forward(genomes, X, hidden, Y.shape[-1], bounded)
+
+    X: torch.Tensor
+    Y: torch.Tensor
+    mask: torch.Tensor
+    hidden: int
+    bounded: bool = False
+    decay: torch.Tensor | None = None
+
+
+def batched_mse(genomes: torch.Tensor, batch: TrainingBatch) -> torch.Tensor:
+    """Training loss of every individual (M, P, G) of every network, shape (M, P): the MSE
+    over the network's samples, plus decay x the mean square weight when given.
+    """
+    X, Y, hidden = batch.X, batch.Y, batch.hidden
+    out = batched_forward(genomes, X, hidden, Y.shape[-1], batch.bounded)
     err = ((out - Y[:, None]) ** 2).sum(-1)  # (M, P, n)
-    w = mask[:, None, :]
+    w = batch.mask[:, None, :]
     loss = (err * w).sum(-1) / (w.sum(-1) * Y.shape[-1])
-    if decay is not None:
-        loss = loss + decay[:, None] * weight_penalty(genomes, X.shape[-1], hidden, Y.shape[-1])
+    if batch.decay is not None:
+        penalty = weight_penalty(genomes, X.shape[-1], hidden, Y.shape[-1])
+        loss = loss + batch.decay[:, None] * penalty
     return loss
 
 
@@ -131,28 +138,24 @@ def _from_pm1(v, lo, hi):
 
 
 def genetic_search(
-    X: torch.Tensor,
-    Y: torch.Tensor,
-    mask: torch.Tensor,
+    batch: TrainingBatch,
     settings: GABPSettings,
     generator: torch.Generator,
     progress: Progress | None = None,
     cancel: Cancel | None = None,
-    bounded: bool = False,
-    decay: torch.Tensor | None = None,
 ):
     """GA over the genomes of M networks at once, in the dtype of X (float32 is faster and
-    ample for a fitness ranking); fitness = `batched_mse` (with `bounded` and `decay`).
+    ample for a fitness ranking); fitness = `batched_mse` on `batch`.
 
     Returns (best genomes (M, G), best training error per generation (M, generations + 1));
     entry 0 is the best of the random initial population, and with elitism the sequence
     never increases.
     """
-    M = Y.shape[0]
-    P, G = settings.ga_population, n_weights(X.shape[-1], settings.hidden_neurons, Y.shape[-1])
-    dt = X.dtype
+    M = batch.Y.shape[0]
+    P, G = settings.ga_population, n_weights(batch.X.shape[-1], batch.hidden, batch.Y.shape[-1])
+    dt = batch.X.dtype
     pop = (torch.rand((M, P, G), generator=generator, dtype=dt) * 2 - 1) * GENE_INIT
-    fit = batched_mse(pop, X, Y, mask, settings.hidden_neurons, bounded, decay)
+    fit = batched_mse(pop, batch)
     history = [fit.min(dim=1).values]
     n_child = P - 1
     n_pairs = (n_child + 1) // 2
@@ -185,7 +188,7 @@ def genetic_search(
         )
         children = torch.clamp(children, -GENE_BOUND, GENE_BOUND)
         pop = torch.cat([elite, children], dim=1)
-        fit = batched_mse(pop, X, Y, mask, settings.hidden_neurons, bounded, decay)
+        fit = batched_mse(pop, batch)
         history.append(fit.min(dim=1).values)
         if progress is not None:
             progress("ga", g + 1, (g + 1) / settings.ga_generations)
@@ -193,21 +196,14 @@ def genetic_search(
     return pop[torch.arange(M), best].clone(), torch.stack(history, dim=1)
 
 
-def loss_and_gradient(
-    w: torch.Tensor,
-    X: torch.Tensor,
-    Y: torch.Tensor,
-    mask: torch.Tensor,
-    hidden: int,
-    bounded: bool = False,
-    decay: torch.Tensor | None = None,
-    val_mask: torch.Tensor | None = None,
-):
+def loss_and_gradient(w: torch.Tensor, batch: TrainingBatch, val_mask: torch.Tensor | None = None):
     """Per-network training loss (M,) (`batched_mse`) and its gradient (M, G) by
     backpropagation, written out for the 2-layer network (equal to torch.autograd's,
-    tested; faster than autograd at these sizes).  w (M, G), X (n, d), Y (M, n, n_out),
-    mask (M, n), decay (M,). With val_mask (M, n) also the MSE on those samples (M,).
+    tested; faster than autograd at these sizes).  w (M, G). With val_mask (M, n) also the
+    MSE on those samples (M,).
     """
+    X, Y, mask, hidden = batch.X, batch.Y, batch.mask, batch.hidden
+    bounded, decay = batch.bounded, batch.decay
     n_in, n_out = X.shape[-1], Y.shape[-1]
     W1, b1, W2, b2 = unpack(w, n_in, hidden, n_out)
     H = torch.tanh(torch.einsum("nd,mdh->mnh", X, W1) + b1[:, None, :])
@@ -241,18 +237,14 @@ ADAM_EPS = 1e-8
 
 def backpropagate(
     genomes: torch.Tensor,
-    X: torch.Tensor,
-    Y: torch.Tensor,
-    mask: torch.Tensor,
+    batch: TrainingBatch,
     settings: GABPSettings,
     progress: Progress | None = None,
     cancel: Cancel | None = None,
-    bounded: bool = False,
-    decay: torch.Tensor | None = None,
     val_mask: torch.Tensor | None = None,
 ):
     """Full-batch training of M networks from their genomes (M, G) on the loss of
-    `loss_and_gradient` (with `bounded`, `decay`).
+    `loss_and_gradient` on `batch`.
 
     ``adam``: the update of torch.optim.Adam with its defaults (betas 0.9/0.999, eps 1e-8,
     no weight decay, bias-corrected), written out elementwise (the same numbers, without
@@ -271,7 +263,7 @@ def backpropagate(
     step = max(1, settings.bp_epochs // 100)
 
     def evaluate(w):
-        out = loss_and_gradient(w, X, Y, mask, settings.hidden_neurons, bounded, decay, val_mask)
+        out = loss_and_gradient(w, batch, val_mask)
         if val_mask is not None:
             val_history.append(out[2])
         return out[0], out[1]
@@ -381,18 +373,15 @@ def train_gabp(
     # GA in float32 (fitness ranking), BP and the final model in float64
     f32, f64 = torch.float32, torch.float64
 
-    def tensors(dtype) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor | None]:
+    def tensors(dtype) -> TrainingBatch:
         """X, Y, masks and the decay as tensors of one stage's precision."""
         x, y, m = (torch.as_tensor(a, dtype=dtype) for a in (Xn, Yn, masks))
-        return x, y, m, None if dec is None else torch.as_tensor(dec.copy(), dtype=dtype)
+        d = None if dec is None else torch.as_tensor(dec.copy(), dtype=dtype)
+        return TrainingBatch(x, y, m, settings.hidden_neurons, bounded, d)
 
-    x, y, m, d = tensors(f32)
-    g0, ga_hist = genetic_search(x, y, m, settings, gen, progress, cancel, bounded, d)
-    x, y, m, d = tensors(f64)
+    g0, ga_hist = genetic_search(tensors(f32), settings, gen, progress, cancel)
     v = None if val_masks is None else torch.as_tensor(np.atleast_2d(val_masks), dtype=f64)
-    w, bp_hist, val_hist = backpropagate(
-        g0.to(f64), x, y, m, settings, progress, cancel, bounded, d, v
-    )
+    w, bp_hist, val_hist = backpropagate(g0.to(f64), tensors(f64), settings, progress, cancel, v)
     return GABPNetworks(
         w,
         x_lo,
