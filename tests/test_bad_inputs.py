@@ -313,6 +313,8 @@ CLI_CASES = [
     ("demo_rate", "demo --rate 1e7 --output {w}/demo", 2, "--rate: rate = 1e+07 Hz is above"),
     ("demo_optimize_timeout", "demo --optimize-timeout -1 --output {w}/demo",
      2, "--optimize-timeout must be a positive"),
+    ("bringup_duration_nan", "bringup {w}/suite.yaml --duration nan", 2,
+     "--duration: must be >= 0, got nan"),
     ("play_timing_json_unwritable", "play_bag {clean} --timing-json /proc/x/t.json",
      1, "cannot create directory '/proc/x'"),
     ("play_flipped_byte", "play_bag {flipped}", 1, "corrupt"),

@@ -18,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from seat_common.cli import CliParser, print_error
+from seat_common.cli import CliParser, number_type, print_error
 from seat_common.params_file import load_ros_parameters
 
 from .suite import load_suite
@@ -32,7 +32,7 @@ def main(argv=None) -> int:
     ap.add_argument("--dry-run", action="store_true", help="print the commands and exit")
     ap.add_argument(
         "--duration",
-        type=float,
+        type=number_type(0.0),
         default=0.0,
         help="stop everything after this many seconds (0 = until Ctrl-C)",
     )
