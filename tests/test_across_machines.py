@@ -47,27 +47,58 @@ pytestmark = pytest.mark.slow
 BIN = Path(__file__).resolve().parents[1] / ".venv" / "bin"
 SIMULATOR, ANALYZER, PYTHON = (str(BIN / name) for name in ("simulator", "analyzer", "python"))
 RATE, SPEED = 100.0, 5.0  # 2 x 500 Imu messages/s: room beside other load
+QUEUE = 2500  # 5 s of each stream held for resending (below)
+# The measured streams reliable, as the demo makes them: the subject is discovery and the
+# results across the link; a loaded machine drops best-effort UDP samples, each drop breaks
+# a Welch segment (a best-effort run under load saw the peak stop updating).
+
+
+def reliable(end: str, *policies: tuple[str, object]) -> list[str]:
+    """`-p qos_overrides.<topic>.<end>.<policy>:=<value>` for both measured streams."""
+    return [
+        arg
+        for topic in ("/seat/floor/imu", "/seat/cushion/imu")
+        for policy, value in (("reliability", "reliable"), *policies)
+        for arg in ("-p", f"qos_overrides.{topic}.{end}.{policy}:={value}")
+    ]
+
+
 PREFIX = "10.213.0"  # link-local to the veth pair: no route in or out of the namespaces
 VETH_A, VETH_B = "seatvib_a", "seatvib_b"  # names inside the namespaces only
 DOMAIN_ID = str(120 + os.getpid() % 100)  # not conftest.py's 1..100
 FIRST_RESULT_TIMEOUT = 60.0
 
 LISTENER = r"""
+import sys
 import time
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import ExternalShutdownException
 from std_msgs.msg import Float64
 
 rclpy.init()
 node = rclpy.create_node("seatvib_remote_listener")
+said = {}
 
 
 def report(name):
     return lambda msg: print(name, repr(msg.data), flush=True)
 
 
+def on_diagnostics(msg):  # each new status of a node, to the log (a failure's report)
+    for s in msg.status:
+        keep = ("samples", "gaps", "missing_samples_floor", "segments")
+        values = {kv.key: kv.value for kv in s.values if kv.key in keep}
+        level = s.level[0] if isinstance(s.level, bytes) else int(s.level)
+        text = f"{level} {s.message} {values}"
+        if said.get(s.name, ("",))[0] != s.message:
+            print(f"{time.monotonic():.1f} {s.name}: {text}", file=sys.stderr, flush=True)
+        said[s.name] = (s.message,)
+
+
 for name in ("peak", "resonance_frequency"):
     node.create_subscription(Float64, "/seat/transmissibility/" + name, report(name), 10)
+node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 10)
 try:
     rclpy.spin(node)
 except (KeyboardInterrupt, ExternalShutdownException):
@@ -282,12 +313,15 @@ def test_analysis_crosses_a_veth_link_between_two_namespaces(link):
             "realtime:=false",
             "-p",
             f"speed_factor:={SPEED}",
+            *reliable("publisher", ("depth", QUEUE)),
         ],
     )
     analyzer = link.start(
         link.b,
         "analyzer",
-        [ANALYZER, "--ros-args", "-p", "use_sim_time:=true", "-p", "resolution_hz:=0.2"],
+        [ANALYZER, "--ros-args", "-p", "use_sim_time:=true", "-p", "resolution_hz:=0.2"]
+        + ["-p", f"qos_depth:={QUEUE}"]
+        + reliable("subscription"),
     )
     listener = link.start(link.a, "listener", [PYTHON, "-c", LISTENER], lines=True)
 
