@@ -9,8 +9,16 @@ measured in one run, over --seeds seeds (0 .. N-1).
    anywhere on the predicted front, R^2 on the training samples next to CV, hold-out (mean
    over the accuracy runs) and the optimised model's own hold-out, the WARNs and the run
    time. With `--problem comfort` (under --input) the true model is the comfort problem's
-   linearised path (`comfort_evaluation = linearised`: the reference front needs a
-   vectorised true model; NSGA-II population x generations from --reference-budget).
+   linearised path (`comfort_evaluation = linearised`: the reference front needs a cheap
+   true model) and the reference front is built once per bench run (reference.py): NSGA-II
+   on the true model (--reference-budget population x generations) with an archive of
+   every design it evaluated, its hypervolume at doubling generations, then
+   epsilon-constraint passes (SLSQP on the true model, --reference-levels levels per
+   objective) until a pass gains less than 0.01 %; how much each pipeline's verified front
+   adds to it is printed, and the ratio is taken against the non-dominated union of the
+   reference and every pipeline's verified front (written with its budget and convergence
+   to --reference-out). --jobs 2 builds the reference in a second process beside the
+   pipeline runs.
 2. The true front (the reference), and the paper's Table 5 optimum against the default
    seat in every friction mode (TR, f, whether the default seat dominates it).
 3. `--time-domain-seeds N`: the comfort problem's default command (`optimize --problem
@@ -23,12 +31,15 @@ measured in one run, over --seeds seeds (0 .. N-1).
     .venv/bin/python bench/bench_surrogates.py [--seeds 5] [--problem paper|comfort]
         [--input EM3] [--reference-budget 100x100] [--holdout-samples 100]
         [--pipelines paper_published,paper,improved] [--skip-judge] [--time-domain-seeds 5]
+        [--reference-levels 25] [--reference-out comfort_reference.json] [--jobs 2]
 """
 
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import json
+import multiprocessing
 import os
 import time
 from pathlib import Path
@@ -36,6 +47,9 @@ from pathlib import Path
 import numpy as np
 
 from seat_optimizer import pipeline as pl
+from seat_optimizer import reference as refmod
+from seat_optimizer.blas import single_threaded_blas
+from seat_optimizer.nsga import REFERENCE_SEED, nsga_settings
 from seat_optimizer.presets import PRESETS
 from seat_optimizer.problems.seat_model import SeatObjectives
 from seat_optimizer.space import DESIGN_KEYS, PAPER_BOUNDS, design_of
@@ -81,16 +95,9 @@ def fmt_r2(v) -> str:
 
 
 def pipelines(args) -> None:
-    extra = {}
     if args.problem == "comfort":
-        pop, gens = (int(v) for v in args.reference_budget.split("x"))
-        extra = {
-            "input": args.input,
-            "comfort_evaluation": "linearised",
-            "reference_population": pop,
-            "reference_generations": gens,
-            "holdout_samples": args.holdout_samples,
-        }
+        return comfort_pipelines(args)
+    extra: dict = {}
     print(f"\n== 1. pipelines on problem {args.problem!r} {extra}, seeds 0..{args.seeds - 1}")
     for name in args.pipelines.split(","):
         rows = [
@@ -121,6 +128,176 @@ def pipelines(args) -> None:
                 f"    seed {s}: HV {r['hv_ratio']:.4f}, error {errs}, front {r['front']}, "
                 f"lowest predicted {mins}, {r['warnings']} WARN\n      {r2}"
             )
+
+
+def checkpoints(generations: int) -> list[int]:
+    """Doubling generations up to `generations` (the last included)."""
+    out, g = [], generations
+    while g >= 10 and len(out) < 6:
+        out.append(g)
+        g //= 2
+    return sorted(out) or [generations]
+
+
+def build_reference(settings: dict, pop: int, gens: int, levels: int) -> dict:
+    """The comfort problem's reference front (reference.py) on the linearised true model,
+    with its convergence record; run in the bench's second process with --jobs 2.
+    """
+    with single_threaded_blas():
+        cfg = pl.OptimizerConfig.from_mapping(settings)
+        problem = pl.build_problem(cfg)
+        F_base = problem.evaluate(problem.baseline_design())[: problem.n_obj]
+        X = problem.space.latin_hypercube(50, np.random.default_rng(0))
+        t0 = time.process_time()
+        for x in X:
+            problem.evaluate(x)
+        cost = (time.process_time() - t0) / len(X)
+        lines = [
+            f"    cost of one true evaluation: {1e3 * cost:.1f} ms CPU (50 designs); the "
+            f"NSGA-II budget {pop * gens} evaluations ~ {pop * gens * cost:.0f} s"
+        ]
+        t0 = time.process_time()
+        ref = refmod.reference_front(
+            problem,
+            nsga_settings(cfg, pop, gens),
+            REFERENCE_SEED,
+            checkpoints(gens),
+            F_base,
+            levels=levels,
+            log=lines.append,
+        )
+        return {
+            "X": ref.X.tolist(),
+            "Y": ref.Y.tolist(),
+            "F_base": F_base.tolist(),
+            "evaluations": len(ref.archive),
+            "nsga": ref.nsga,
+            "passes": ref.passes,
+            "seconds": ref.seconds,
+            "cpu_s": time.process_time() - t0,
+            "log": lines,
+        }
+
+
+def comfort_pipelines(args) -> None:
+    pop, gens = (int(v) for v in args.reference_budget.split("x"))
+    base = {"problem": "comfort", "input": args.input, "comfort_evaluation": "linearised"}
+    extra = {**base, "holdout_samples": args.holdout_samples}
+    print(
+        f"\n== 1. pipelines on the comfort problem {extra}, seeds 0..{args.seeds - 1}; "
+        f"reference: NSGA-II {pop} x {gens} on the true model + epsilon-constraint polish "
+        f"({args.reference_levels} levels per objective)"
+    )
+    job = None
+    pool = None
+    if args.jobs > 1:
+        pool = concurrent.futures.ProcessPoolExecutor(
+            1, mp_context=multiprocessing.get_context("spawn")
+        )
+        job = pool.submit(build_reference, base, pop, gens, args.reference_levels)
+    runs = {}
+    for name in args.pipelines.split(","):
+        runs[name] = []
+        preset, *sets = name.split("+")  # improved+closed_forms=surrogate: a variant
+        variant = {
+            k: json.loads(v) if v[:1].isdigit() else v for k, v in (a.split("=", 1) for a in sets)
+        }
+        for s in range(args.seeds):
+            over = {**PRESETS[preset], "seed": s, "accuracy_seeds": args.accuracy_seeds, **extra}
+            over.update(variant)
+            t0 = time.perf_counter()
+            res = pl.run_optimization(pl.OptimizerConfig.from_mapping(over))
+            res["_wall_s"] = time.perf_counter() - t0
+            runs[name].append(res)
+            print(f"    ran {name} seed {s}: {res['_wall_s']:.0f} s", flush=True)
+    ref = job.result() if job else build_reference(base, pop, gens, args.reference_levels)
+    if pool:
+        pool.shutdown()
+    problem = pl.build_problem(pl.OptimizerConfig.from_mapping(base))
+    hv = refmod.baseline_hypervolume(ref["F_base"])
+    k = problem.n_obj
+    Y_ref = np.array(ref["Y"])
+    names = problem.output_names
+    print(
+        f"  reference: {ref['evaluations']} true evaluations, {ref['seconds']:.0f} s "
+        f"({ref['cpu_s']:.0f} s CPU), {len(Y_ref)} front designs; convergence (HV, the "
+        "pipeline's normalisation: by the default seat, reference point the default seat):"
+    )
+    for line in ref["log"]:
+        print(line)
+
+    def front_of(res) -> np.ndarray:
+        return np.array([[r[n] for n in names] for r in res["pareto_front"]], float).reshape(
+            -1, len(names)
+        )
+
+    fronts = [front_of(r) for rs in runs.values() for r in rs]
+    union = np.vstack([Y_ref, *fronts])
+    union = union[problem.front(union)]
+    hv_ref, hv_union = hv(Y_ref[:, :k]), hv(union[:, :k])
+    print(
+        f"  every pipeline front joined to it: HV {hv_ref:.6f} -> {hv_union:.6f} "
+        f"({100 * (hv_union / hv_ref - 1):+.4f} %); the ratios below are to the union"
+    )
+    for name, rs in runs.items():
+        rows = []
+        for res in rs:
+            F = front_of(res)
+            sel = res["selected"] or {}
+            err = {n: (sel.get("relative_error_pct") or {}).get(n, float("nan")) for n in names[:k]}
+            rows.append(
+                {
+                    "ratio": hv(F[:, :k]) / hv_union if len(F) else 0.0,
+                    "adds": refmod.dominated_share(Y_ref[:, :k], F[:, :k], hv) if len(F) else 0.0,
+                    "err": err,
+                    "front": len(F),
+                    "time": res["timing_s"]["total"],
+                    "n_true": res["true_simulations"]["optimization_total"],
+                }
+            )
+        ratios = np.array([r["ratio"] for r in rows])
+        print(
+            f"  {name}: HV ratio mean {ratios.mean():.4f} min {ratios.min():.4f}; "
+            + "; ".join(
+                f"selected error {n} mean {np.mean([abs(r['err'][n]) for r in rows]):.3f} % "
+                f"max {np.max([abs(r['err'][n]) for r in rows]):.3f} %"
+                for n in names[:k]
+            )
+            + f"; front mean {np.mean([r['front'] for r in rows]):.1f}; run "
+            f"{np.mean([r['time'] for r in rows]):.1f} s"
+        )
+        for s, r in enumerate(rows):
+            errs = ", ".join(f"{n} {v:.3f} %" for n, v in r["err"].items())
+            print(
+                f"    seed {s}: HV ratio {r['ratio']:.4f} (adds {100 * r['adds']:+.4f} % to "
+                f"the reference), error {errs}, front {r['front']}, {r['n_true']} true "
+                "evaluations"
+            )
+    if args.reference_out:
+        Path(args.reference_out).write_text(
+            json.dumps(
+                {
+                    "settings": base,
+                    "method": "NSGA-II on the true model with an archive, then "
+                    "epsilon-constraint SLSQP passes (seat_optimizer.reference)",
+                    "budget": {
+                        "population": pop,
+                        "generations": gens,
+                        "levels": args.reference_levels,
+                    },
+                    **{
+                        k_: ref[k_] for k_ in ("evaluations", "nsga", "passes", "seconds", "F_base")
+                    },
+                    "hv_reference": hv_ref,
+                    "hv_with_pipeline_fronts": hv_union,
+                    "names": list(names),
+                    "front_X": ref["X"],
+                    "front_Y": ref["Y"],
+                },
+                indent=1,
+            )
+        )
+        print(f"  reference front written to {args.reference_out}")
 
 
 def judge() -> None:
@@ -205,15 +382,24 @@ def main() -> int:
     ap.add_argument("--input", default="EM3", help="comfort: the floor input")
     ap.add_argument(
         "--reference-budget",
-        default="100x100",
+        default="100x320",
         help="comfort: the reference NSGA-II's population x generations",
     )
     ap.add_argument("--skip-pipelines", action="store_true")
-    ap.add_argument("--pipelines", default=",".join(PIPELINES), help="part 1's presets")
+    ap.add_argument(
+        "--pipelines",
+        default=",".join(PIPELINES),
+        help="part 1's presets; comfort: a preset may carry settings, improved+key=value",
+    )
     ap.add_argument(
         "--holdout-samples", type=int, default=100, help="comfort: hold-out designs per run"
     )
     ap.add_argument("--time-domain-seeds", type=int, default=0)
+    ap.add_argument(
+        "--reference-levels", type=int, default=25, help="comfort: epsilon levels per objective"
+    )
+    ap.add_argument("--reference-out", default="", help="comfort: write the reference front here")
+    ap.add_argument("--jobs", type=int, default=1, help="comfort: 2 = reference beside the runs")
     args = ap.parse_args()
     print(f"cores: {os.cpu_count()}, load average {os.getloadavg()[0]:.2f}")
     if not args.skip_pipelines:

@@ -132,6 +132,24 @@ def test_sag_and_damping_ratios_in_closed_form(problem):
     assert out["zeta_suspension_max"] == ratios[0]["suspension"]
 
 
+def test_closed_forms_of_many_designs_are_the_single_design_values(problem):
+    assert problem.closed_form == (
+        "sag_mm",
+        "zeta_suspension_min",
+        "zeta_suspension_max",
+        "zeta_cushion_min",
+        "zeta_cushion_max",
+    )
+    X = problem.space.from_unit(np.random.default_rng(5).random((40, 4)))
+    X = np.vstack([X, DEFAULT_X, SOFT_X])
+    got = problem.evaluate_closed_form(X)
+    want = [[problem.model.static_checks(x)[k] for k in problem.closed_form] for x in X]
+    np.testing.assert_allclose(got, want, rtol=1e-13)
+    # the same columns as the true model's outputs
+    cols = [problem.output_names.index(k) for k in problem.closed_form]
+    np.testing.assert_allclose(got[-2], problem.evaluate(DEFAULT_X)[cols], rtol=1e-13)
+
+
 def test_constraints_report_limit_value_and_activity(problem):
     y = problem.evaluate(DEFAULT_X)
     sim = dict(zip(problem.output_names, y))

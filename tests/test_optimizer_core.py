@@ -590,8 +590,20 @@ def test_presets_are_named_override_sets():
     assert paper.replace(seed=2) == pl.OptimizerConfig(problem="paper", seed=2)
     for name in config.PRESETS:  # every preset is valid against the table
         pl.OptimizerConfig.preset(name)
-    # 20 LHS samples + 6 rounds x 5 infill + 30 verified = the paper's 80 true simulations
-    assert imp.samples + imp.infill_rounds * imp.infill_points + imp.verify_points == 80
+    # 20 LHS samples + 6 rounds x 5 infill + 50 verified = 100 true simulations (issue 10's
+    # budget), the searches on the improving part of the front, the last one 100 designs
+    assert imp.samples + imp.infill_rounds * imp.infill_points + imp.verify_points == 100
+    assert (imp.front_region, imp.nsga_final_population, imp.closed_forms) == (
+        "improving",
+        100,
+        "exact",
+    )
+    # the paper's pipeline: the whole front, Table 3's NSGA-II in every run
+    assert (paper.front_region, paper.nsga_final_population, paper.verify_points) == (
+        "whole",
+        0,
+        50,
+    )
     with pytest.raises(ValueError, match="unknown preset"):
         pl.OptimizerConfig.preset("fast")
     with pytest.raises(TypeError):

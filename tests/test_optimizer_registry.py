@@ -189,6 +189,46 @@ def test_a_second_problem_with_a_constraint(sag_limited):
     assert min(r["K2_N_per_mm"] for r in paper["pareto_front"]) < k2_min
 
 
+@dataclass(frozen=True)
+class SagExactProblem(SagLimitedProblem):
+    """SagLimitedProblem that declares its sag a closed form."""
+
+    name: ClassVar[str] = "sag_exact"
+    closed_form: ClassVar[tuple[str, ...]] = ("sag_mm",)
+
+    def evaluate_closed_form(self, X) -> np.ndarray:
+        return self.sag_mm(X)[:, None]
+
+
+@pytest.mark.parametrize("surrogate", ["gp", "gabp"])
+def test_closed_form_outputs_are_exact_on_the_predicted_front(surrogate):
+    PROBLEMS.register(SagExactProblem)
+    try:
+        cfg = pl.OptimizerConfig.from_mapping(
+            {**SMALL, "problem": "sag_exact", "surrogate": surrogate, "gp_restarts": 0}
+            | {"seed": 2, "ga_generations": 10, "bp_epochs": 50, "gabp_ensemble": 2}
+        )
+        exact = pl.run_optimization(cfg)
+        learned = pl.run_optimization(cfg.replace(closed_forms="surrogate"))
+    finally:
+        PROBLEMS.unregister("sag_exact")
+    problem = SagExactProblem.from_settings(cfg)
+    sur = exact["surrogate"]
+    assert sur["closed_form"] == ["sag_mm"] and set(sur["r2"]) == {"tr", "f_hz"}
+    assert sur["fitted"]["closed_form"] == ["sag_mm"]
+    assert set(sur["holdout"]) >= {"tr", "f_hz"} and "sag_mm" not in sur["holdout"]
+    for row in exact["predicted_front"]:  # NSGA-II saw the true sag: the limit met exactly
+        x = design_from_dict(row)
+        assert row["sag_mm"] == problem.sag_mm(x)[0] <= 25.0
+        assert row["sag_mm_sd"] == 0.0 and row["tr_sd"] > 0.0
+    for row in exact["pareto_front"]:
+        assert row["sag_mm_error_pct"] == pytest.approx(0.0, abs=1e-12)
+    # modelled like the others, the sag is a prediction with an error
+    assert "closed_form" not in learned["surrogate"] and "sag_mm" in learned["surrogate"]["r2"]
+    errors = [row["sag_mm_error_pct"] for row in learned["pareto_front"]]
+    assert max(errors) > 1e-6
+
+
 def test_constraint_reports_whether_it_is_active():
     c = Constraint(SAG, 25.0, "<=", "test")
     assert c.report(24.9)["active"] and c.report(24.9)["met"]

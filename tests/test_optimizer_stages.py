@@ -20,7 +20,7 @@ from seat_optimizer.fronts import hypervolume, non_dominated
 from seat_optimizer.nsga import reference_front
 from seat_optimizer.problems import build_problem
 from seat_optimizer.space import design_from_dict, design_of
-from seat_optimizer.stages.infill import dedupe
+from seat_optimizer.stages.infill import dedupe, infill_pick
 from seat_optimizer.stages.report import design_rows
 from seat_sim.params import SeatParams
 
@@ -142,6 +142,46 @@ def test_search_proposes_the_surrogates_front():
     np.testing.assert_allclose(plain.F, model.predict(plain.X), rtol=1e-9)
     np.testing.assert_array_equal(st.search(ctx, model, 0).X, p.X)  # the run's seed
     assert not np.array_equal(st.search(ctx, model, 1).X, p.X)
+
+
+def test_the_improving_region_searches_and_simulates_only_designs_predicted_to_improve():
+    comfort = {
+        "problem": "comfort",
+        "comfort_evaluation": "linearised",
+        "input_duration_s": 60.0,
+        "surrogate": "gp",
+        "gp_restarts": 0,
+        "samples": 20,
+        "infill_rounds": 1,
+        "nsga_population": 20,
+        "nsga_generations": 40,
+    }
+    ctx = make_ctx(**comfort, front_region="improving", nsga_final_population=40)
+    s = st.sample(ctx)
+    model = ctx.fit_surrogate(s.X, s.Y)
+    base = ctx.baseline_objectives
+    whole = st.search(make_ctx(**comfort, front_region="whole"), model, 0)
+    capped = st.search(ctx, model, 0)
+    # the whole predicted front reaches beyond the base seat; NSGA-II with the caps does not
+    assert np.any(np.any(base < whole.F, axis=1)) and len(capped.X) >= 5
+    assert np.all(base >= capped.F) and len(capped.X) <= 20
+    # the last run (the verification's) has the larger population, capped the same way
+    final = st.search(ctx, model, ctx.n_runs - 1)
+    assert np.all(base >= final.F) and 20 < len(final.X) <= 40
+    # infill and verification spread over the rows predicted to improve
+    parts = ((whole.X, capped.X), (whole.F, capped.F), (whole.P, capped.P))
+    both = st.Proposals(*(np.vstack(p) for p in parts), 0.0)
+    inside = ctx.simulated_region(both.P)
+    np.testing.assert_array_equal(inside, np.flatnonzero(np.all(both.P[:, :2] < base, axis=1)))
+    assert 0 < len(inside) < len(both.P)
+    pick = infill_pick(ctx, model, both)
+    assert set(pick) <= set(inside) and len(pick) == min(ctx.config.infill_points, len(inside))
+    v = st.verify(ctx, both, st.Pool())
+    assert len(v.X) and all(any(np.array_equal(x, y) for y in both.X[inside]) for x in v.X)
+    # nothing predicted to improve on impossible caps: the whole front, as without caps
+    ctx.baseline_objectives = 0.1 * whole.F.min(axis=0)
+    np.testing.assert_array_equal(st.search(ctx, model, 0).X, whole.X)
+    assert len(ctx.simulated_region(whole.P)) == len(whole.P)
 
 
 def test_infill_adds_simulated_proposals_with_the_proposing_models_predictions():

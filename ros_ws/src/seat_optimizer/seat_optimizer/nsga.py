@@ -22,11 +22,11 @@ REFERENCE_SEED = 20240611  # the reference front is the same for every run seed
 class _OutputsProblem(PymooProblem):
     """pymoo Problem of a problem's outputs: objectives as F, constraints as G (g <= 0)."""
 
-    def __init__(self, problem: Problem):
+    def __init__(self, problem: Problem, extra_constraints: int = 0):
         super().__init__(
             n_var=problem.space.n_var,
             n_obj=problem.n_obj,
-            n_ieq_constr=len(problem.constraints),
+            n_ieq_constr=len(problem.constraints) + extra_constraints,
             xl=problem.space.xl,
             xu=problem.space.xu,
         )
@@ -49,10 +49,13 @@ class SurrogateProblem(_OutputsProblem):
     and a surrogate with a predictive sd, on its pessimistic side: each objective and each
     `<=` limit at the prediction moved k sds up, each `>=` limit k sds down
     (`Surrogate.predict_shifted`), so a design the model is unsure of does not look good.
+    With `caps` (one per objective) each objective as NSGA-II ranks it must be at most its
+    cap too (front_region improving: the base seat's objectives).
     """
 
-    def __init__(self, problem: Problem, surrogate, sd_penalty: float = 0.0):
-        super().__init__(problem)
+    def __init__(self, problem: Problem, surrogate, sd_penalty: float = 0.0, caps=None):
+        self.caps = None if caps is None else np.asarray(caps, float)
+        super().__init__(problem, 0 if self.caps is None else len(self.caps))
         self.surrogate = surrogate
         self.sd_penalty = float(sd_penalty) if getattr(surrogate, "has_std", False) else 0.0
 
@@ -62,8 +65,14 @@ class SurrogateProblem(_OutputsProblem):
         return self.surrogate.predict(X)
 
     def _evaluate(self, X, out, *args, **kwargs):
+        self._evaluate_outputs(X, out)
+        if self.caps is not None:  # objectives at most the caps (front_region improving)
+            G = out["F"] - self.caps
+            out["G"] = np.column_stack([out["G"], G]) if self.problem.constraints else G
+
+    def _evaluate_outputs(self, X, out):
         if self.sd_penalty <= 0 or not self.problem.constraints:
-            return super()._evaluate(X, out, *args, **kwargs)
+            return super()._evaluate(X, out)
         up = np.asarray(self.surrogate.predict_shifted(X, self.sd_penalty), float)
         down = np.asarray(self.surrogate.predict_shifted(X, -self.sd_penalty), float)
         self.n_evaluated += len(X)

@@ -171,7 +171,7 @@ def _check_combined(s: dict) -> None:
     n_train_max = n + s["infill_rounds"] * s["infill_points"]
     models = s["accuracy_seeds"] * (s["cv_folds"] * s["cv_repeats"] + 1)
     SURROGATES[s["surrogate"]].check_settings(s, n_train_max, models)
-    evals = s["nsga_population"] * s["nsga_generations"]
+    evals = max(s["nsga_population"], s["nsga_final_population"]) * s["nsga_generations"]
     if evals > MAX_SURROGATE_EVALS:
         raise ValueError(
             f"NSGA-II population x generations = {evals:.3g} exceeds {MAX_SURROGATE_EVALS:.0e}"

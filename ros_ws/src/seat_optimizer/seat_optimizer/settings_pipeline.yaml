@@ -54,6 +54,16 @@ nsga_generations:
   minimum: 1
   maximum: 100000
 
+nsga_final_population:
+  type: int
+  default: 100
+  unit: '-'
+  description: 'population of the last NSGA-II run on the surrogate, the front the verification picks
+    from (0: nsga_population; the improved pipeline: 100, twice its verified designs, so they spread
+    evenly along a denser front; the paper pipeline: 0)'
+  minimum: 0
+  maximum: 10000
+
 nsga_crossover:
   type: double
   default: 0.9
@@ -104,6 +114,15 @@ surrogate_sd_penalty:
   minimum: 0.0
   maximum: 10.0
 
+closed_forms:
+  type: string
+  default: exact
+  unit: '-'
+  description: 'outputs the problem computes in closed form (comfort: the cushion sag and the damping
+    ratios): exact (evaluated on every design NSGA-II sees; the surrogate models the others) or surrogate
+    (modelled like the others)'
+  choices: [exact, surrogate]
+
 # ---- decision
 decision:
   type: string
@@ -130,7 +149,7 @@ decide_on:
 # ---- verification / infill
 verify_points:
   type: int
-  default: 30
+  default: 50
   unit: '-'
   description: 'predicted-front designs simulated on the true model, spread evenly along the front
     (0: all of it; the paper pipeline: 50)'
@@ -162,6 +181,15 @@ front_pool:
     design simulated in the run: infill rounds and the final verification, each with its prediction
     from the surrogate that proposed it) or final (the final verification only)'
   choices: [all_verified, final]
+
+front_region:
+  type: string
+  default: improving
+  unit: '-'
+  description: 'part of the front NSGA-II on the surrogate searches and infill rounds and the verification
+    spread their simulations over: whole, or improving (only designs predicted to improve on the base
+    seat in every objective: the region the hypervolume counts; the whole front when none is)'
+  choices: [whole, improving]
 
 infill_selection:
   type: string

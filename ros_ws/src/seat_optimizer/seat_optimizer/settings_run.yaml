@@ -32,6 +32,6 @@ pipeline:
   default: auto
   unit: '-'
   description: 'surrogate pipeline the settings not set explicitly take: improved (the defaults: GP,
-    20 LHS samples, 6 infill rounds x 5, 30 verified), paper (the paper''s Table 3: GA-BP, 30 samples,
+    20 LHS samples, 6 infill rounds x 5, 50 verified), paper (the paper''s Table 3: GA-BP, 30 samples,
     no infill, 50 verified, sd penalty 1, 10 accuracy runs), auto (the problem''s own: paper for the
     paper problem, improved otherwise); a node parameter counts as set when it differs from its default'

@@ -83,6 +83,9 @@ class Problem(ABC):
     pipeline: ClassVar[str] = "improved"  # the pipeline (presets.PIPELINES) `auto` stands for
     # what too few usable samples lack: "only 3 of 30 sampled designs <invalid_hint>"
     invalid_hint: ClassVar[str] = "have finite outputs; widen the bounds"
+    # outputs the problem computes in closed form (`evaluate_closed_form`): with
+    # closed_forms = exact, NSGA-II sees their exact values and the surrogate models the rest
+    closed_form: ClassVar[tuple[str, ...]] = ()
 
     @classmethod
     @abstractmethod
@@ -143,6 +146,10 @@ class Problem(ABC):
         Y = np.atleast_2d(np.asarray(Y, float))
         mask = self.feasible(Y) if self.constraints else None
         return non_dominated(Y[:, : self.n_obj], mask)
+
+    def evaluate_closed_form(self, X) -> np.ndarray:
+        """(n, len(closed_form)) exact values of the `closed_form` outputs of designs X."""
+        raise NotImplementedError(f"problem {self.name!r} has no closed-form outputs")
 
     def evaluate_batch(self, X) -> np.ndarray | None:
         """All designs at once when the true model is vectorised (cheap enough for a

@@ -22,7 +22,7 @@ from ..parsing import parse_list
 from ..space import DesignSpace, design_of, space_from_settings
 from . import register_problem
 from .base import Constraint, Problem, Quantity
-from .comfort_model import OUTPUT_KEYS, ComfortModel, DampingTest
+from .comfort_model import OUTPUT_KEYS, STATIC_KEYS, ComfortModel, DampingTest
 from .floor_input import FloorInput, floor_input, is_em_class
 from .seat_model import base_seat_from_settings
 
@@ -85,6 +85,7 @@ class ComfortProblem(Problem):
     invalid_hint: ClassVar[str] = "have finite outputs under the input; check the input"
     # the best comfort that gives up no travel against the base seat
     decision: ClassVar[str] = "improve"
+    closed_form: ClassVar[tuple[str, ...]] = STATIC_KEYS  # sag m g / K2, damping ratios
 
     model: ComfortModel
     space: DesignSpace
@@ -179,6 +180,9 @@ class ComfortProblem(Problem):
     def evaluate(self, x) -> np.ndarray:
         out = self.model.outputs(np.asarray(x, float), self.path)
         return np.array([out[k] for k in OUTPUT_KEYS])
+
+    def evaluate_closed_form(self, X) -> np.ndarray:
+        return self.model.static_checks_batch(X)
 
     def evaluate_batch(self, X) -> np.ndarray | None:
         if self.path != "linearised":

@@ -19,11 +19,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from seat_analysis.weighting import weight, weighting_factor
-from seat_sim import linearisation, model
+from seat_sim import air_spring, linearisation, model, scissor
 from seat_sim.excitations.sine import SineDwell
 from seat_sim.params import SeatParams
 
-from ..space import seat_with
+from ..space import SI_PER_PAPER_UNIT, seat_with
 from .floor_input import FloorInput
 
 # output order of `outputs` (the problem's objectives, then its constrained and reported
@@ -39,6 +39,14 @@ OUTPUT_KEYS = (
     "zeta_cushion_min",
     "zeta_cushion_max",
     "f_hz",
+)
+# the outputs `static_checks` gives in closed form
+STATIC_KEYS = (
+    "sag_mm",
+    "zeta_suspension_min",
+    "zeta_suspension_max",
+    "zeta_cushion_min",
+    "zeta_cushion_max",
 )
 DWELL_CYCLES = 40  # damping test dwell: cycles simulated (the last half is measured)
 DWELL_RAMP_CYCLES = 3
@@ -88,7 +96,7 @@ class ComfortModel:
     # ----------------------------------------------------------------- closed form
     def static_checks(self, x) -> dict:
         """Sag [mm] at the heaviest occupant; damping ratios (damper and cushion alone,
-        subsystem_damping_ratios) as min and max over the occupants.
+        subsystem_damping_ratios) as min and max over the occupants (STATIC_KEYS).
         """
         ratios = [
             linearisation.subsystem_damping_ratios(self.seat(x, m)) for m in self.occupant_masses_kg
@@ -103,6 +111,24 @@ class ComfortModel:
             "zeta_cushion_min": min(cus),
             "zeta_cushion_max": max(cus),
         }
+
+    def static_checks_batch(self, X) -> np.ndarray:
+        """`static_checks` of many designs at once, (n, len(STATIC_KEYS)) in its key order:
+        the same closed forms on arrays (air_spring.stiffness_of_designs for the levelled
+        spring's stiffness at each K1).
+        """
+        X = np.atleast_2d(np.asarray(X, float))
+        k1, c1, k2, c2 = (SI_PER_PAPER_UNIT * X[:, j] for j in range(4))
+        sus, cus = [], []
+        for m in self.occupant_masses_kg:
+            p = self.base.replace(load_mass=float(m))
+            ks = scissor.equivalent_stiffness(air_spring.stiffness_of_designs(p, k1), p.l1, p.l2)
+            cs = scissor.damper_equivalent_damping(c1, p.l1, p.l2, p.alpha, p.theta)
+            sus.append(cs / (2.0 * np.sqrt(ks * (p.frame_mass + p.load_mass))))
+            cus.append(c2 / (2.0 * np.sqrt(k2 * p.load_mass)))
+        sag = 1e3 * max(self.occupant_masses_kg) * self.base.gravity / k2
+        zs, zc = np.array(sus), np.array(cus)
+        return np.column_stack([sag, zs.min(0), zs.max(0), zc.min(0), zc.max(0)])
 
     # ----------------------------------------------------------------- damping test
     def damping_test_linearised(self, x) -> tuple[float, float]:

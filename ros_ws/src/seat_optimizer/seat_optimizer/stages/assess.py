@@ -22,24 +22,25 @@ class Assessment:
 def assess(ctx: RunContext, samples: Samples) -> Assessment:
     cfg = ctx.config
     with ctx.timed("surrogate"):
+        cols = ctx.modelled  # the closed-form outputs are not the surrogate's to model
         plan = AssessPlan(
             cfg.accuracy_seeds,
             cfg.cv_folds,
             cfg.cv_repeats,
             np.random.default_rng(ctx.seeds.cv),
             samples.X_hold,
-            samples.Y_hold,
-            ctx.problem.output_names,
+            samples.Y_hold[:, cols],
+            [ctx.problem.output_names[j] for j in cols],
         )
         model, accuracy = ctx.surrogate.assess(
             cfg,
             ctx.problem.space.bounds,
             samples.X,
-            samples.Y,
+            samples.Y[:, cols],
             ctx.seeds.surrogate_seed(ctx.surrogate),
             plan,
             lambda stage, gen, frac: ctx.tracker.report(stage, gen, frac, key="surrogate"),
             ctx.cancel,
         )
     ctx.tracker.finish("surrogate")
-    return Assessment(model, accuracy)
+    return Assessment(ctx.with_closed_forms(model), accuracy)

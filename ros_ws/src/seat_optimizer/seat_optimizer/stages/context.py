@@ -18,6 +18,7 @@ from ..fronts import select
 from ..parsing import parse_list
 from ..problems import Problem
 from ..surrogates import SURROGATES, Surrogate
+from ..surrogates.closed_form import WithClosedForms
 
 MODEL_SEED_LIMIT = 2**31 - 1000000  # model seeds plus their offsets stay below 2^31
 
@@ -144,11 +145,50 @@ class RunContext:
         """NSGA-II runs on the surrogate: one per infill round and the final one."""
         return self.config.infill_rounds + 1
 
+    def simulated_region(self, P) -> np.ndarray:
+        """Rows of a predicted front (predicted outputs P) that infill rounds and the
+        verification spread their simulations over: all of them, or with front_region =
+        improving those predicted to improve on the base seat in every objective (the
+        region the hypervolume counts and the improve rule picks from; all rows when
+        none is).
+        """
+        P = np.atleast_2d(np.asarray(P, float))
+        rows = np.arange(len(P))
+        if self.config.front_region != "improving" or self.baseline_objectives is None:
+            return rows
+        base = np.asarray(self.baseline_objectives, float)
+        better = np.all(P[:, : len(base)] < base, axis=1)
+        return rows[better] if better.any() else rows
+
+    @property
+    def exact_outputs(self) -> np.ndarray:
+        """Indices of the outputs NSGA-II sees exactly (the problem's closed forms, with
+        closed_forms = exact); the surrogate models the others (`modelled`).
+        """
+        if self.config.closed_forms != "exact":
+            return np.zeros(0, int)
+        names = self.problem.output_names
+        return np.array([j for j, n in enumerate(names) if n in self.problem.closed_form], int)
+
+    @property
+    def modelled(self) -> np.ndarray:
+        """Indices of the outputs the surrogate models."""
+        exact = set(self.exact_outputs.tolist())
+        return np.array([j for j in range(len(self.problem.outputs)) if j not in exact], int)
+
+    def with_closed_forms(self, model: Surrogate) -> Surrogate:
+        """`model` (fitted on the `modelled` outputs) completed with the exact ones."""
+        exact = self.exact_outputs
+        if not len(exact):
+            return model
+        return WithClosedForms(model, self.problem, self.modelled, exact)
+
     def fit_surrogate(self, X, Y, seed_offset: int = 0) -> Surrogate:
         """A model of the run's surrogate kind on (X, Y), seeded from its stream."""
         seed = self.seeds.surrogate_seed(self.surrogate) + seed_offset
         model = self.surrogate.create(self.config, self.problem.space.bounds, seed)
-        return model.fit(X, Y, cancel=self.cancel)
+        Y = np.asarray(Y, float)[:, self.modelled]
+        return self.with_closed_forms(model.fit(X, Y, cancel=self.cancel))
 
     @contextmanager
     def timed(self, key: str) -> Iterator[None]:

@@ -65,13 +65,15 @@ def infill_pick(ctx: RunContext, model: Surrogate, prop: Proposals) -> np.ndarra
     with a predictive sd) the most uncertain ones plus each objective's extreme.
     """
     k = ctx.config.infill_points
-    if ctx.config.infill_selection == "uncertainty" and model.has_std and k < len(prop.X):
-        _, sd = model.predict(prop.X, return_std=True)
+    rows = ctx.simulated_region(prop.P)
+    F = prop.F[rows]
+    if ctx.config.infill_selection == "uncertainty" and model.has_std and k < len(rows):
+        _, sd = model.predict(prop.X[rows], return_std=True)
         score = (sd / np.maximum(sd.max(axis=0), 1e-300)).max(axis=1)
-        ends = [int(np.argmin(prop.F[:, j])) for j in range(prop.F.shape[1])]
+        ends = [int(np.argmin(F[:, j])) for j in range(F.shape[1])]
         rest = [i for i in np.argsort(-score, kind="stable") if i not in ends]
-        return np.array(list(dict.fromkeys(ends)) + rest)[:k]
-    return spread_subset(prop.F, k)
+        return rows[np.array(list(dict.fromkeys(ends)) + rest)[:k]]
+    return rows[spread_subset(F, k)]
 
 
 def round_log(r: int, n_before: int, ok, P, Y, names) -> dict:

@@ -46,11 +46,13 @@ def surrogate_report(
     """The `surrogate` block: headline accuracy (hold-out, else CV, else the model's own
     figures), every figure behind it, and the final (post-infill) model on the hold-out.
     """
-    cfg, names = ctx.config, ctx.problem.output_names
+    cfg, cols = ctx.config, ctx.modelled  # closed-form outputs: exact, not modelled
+    names = [ctx.problem.output_names[j] for j in cols]
     acc = assessment.accuracy
     final_hold = None
     if len(samples.X_hold):
-        final_hold = output_metrics(samples.Y_hold, grown.model.predict(samples.X_hold), names)
+        P_hold = grown.model.predict(samples.X_hold)[:, cols]
+        final_hold = output_metrics(samples.Y_hold[:, cols], P_hold, names)
     if acc["holdout"]:
         headline, source = acc["holdout"], "holdout"
     elif acc["cv"]:
@@ -82,6 +84,9 @@ def surrogate_report(
         "fitted": assessment.model.fitted_info(),
     }
     out.update(ctx.surrogate.describe(cfg, ctx.problem.space.n_var, len(names)))
+    exact = [ctx.problem.output_names[j] for j in ctx.exact_outputs]
+    if exact:
+        out["closed_form"] = exact  # computed by the problem on every design, not modelled
     return out
 
 

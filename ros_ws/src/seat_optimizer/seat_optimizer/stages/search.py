@@ -1,4 +1,7 @@
-"""NSGA-II on the surrogate: the designs it proposes (each infill round and the final run)."""
+"""NSGA-II on the surrogate: the designs it proposes (each infill round and the final run);
+with front_region improving only designs predicted to improve on the base seat in every
+objective (the whole front when none is).
+"""
 
 from __future__ import annotations
 
@@ -34,16 +37,28 @@ def search(
     run: int,
     progress: Callable[[int, float], None] | None = None,
 ) -> Proposals:
-    """NSGA-II run number `run` (its own seed) on `model`."""
+    """NSGA-II run number `run` (its own seed) on `model`; the last run (the one the
+    verification picks from) with nsga_final_population when that is set.
+    """
     t0 = time.perf_counter()
-    X, F = run_nsga2(
-        SurrogateProblem(ctx.problem, model, ctx.config.surrogate_sd_penalty),
-        nsga_settings(ctx.config),
-        ctx.seeds.nsga[run],
-        "nsga2",
-        progress,
-        ctx.cancel,
-    )
+    final = ctx.config.nsga_final_population if run == ctx.n_runs - 1 else 0
+    caps = None
+    if ctx.config.front_region == "improving" and ctx.baseline_objectives is not None:
+        caps = np.asarray(ctx.baseline_objectives, float)
+
+    def nsga(caps):
+        return run_nsga2(
+            SurrogateProblem(ctx.problem, model, ctx.config.surrogate_sd_penalty, caps),
+            nsga_settings(ctx.config, final or None),
+            ctx.seeds.nsga[run],
+            "nsga2",
+            progress,
+            ctx.cancel,
+        )
+
+    X, F = nsga(caps)
+    if caps is not None and not len(X):  # nothing predicted to improve: the whole front
+        X, F = nsga(None)
     SD = None
     if model.has_std and len(X):
         P, SD = (np.asarray(a, float) for a in model.predict(X, return_std=True))

@@ -34,7 +34,8 @@ class Verified:
 def verify(ctx: RunContext, proposals: Proposals, pool: Pool) -> Verified:
     cfg = ctx.config
     with ctx.timed("verification"):
-        pick = spread_subset(proposals.F, cfg.verify_points)
+        rows = ctx.simulated_region(proposals.P)
+        pick = rows[spread_subset(proposals.F[rows], cfg.verify_points)]
         chosen = None
         if cfg.decide_on == "predicted" and len(proposals.F):
             choice = ctx.select(proposals.F)
