@@ -96,6 +96,7 @@ class SeatAnalysis:
         self._hint_track: list[float] = []
         self._hint: str | None = None
         self._swept = [math.inf, -math.inf]  # lowest/highest excitation frequency noted [Hz]
+        self._transmissibility: tuple[tuple, dict] | None = None  # see _spectral_fields
         self._build_aligner()
 
     # ------------------------------------------------------------------ configuration
@@ -121,7 +122,7 @@ class SeatAnalysis:
             else None
         )
         self._estimator = None
-        self._transmissibility: tuple | None = None  # (key, fields), see _spectral_fields
+        self._transmissibility = None
         self._streams: comfort.WeightedStreams | None = None
         self._fs = None
         self._t_first = None
@@ -314,15 +315,16 @@ class SeatAnalysis:
         what a result costs): a Welch estimate changes only when a segment completes.
         """
         key = (self._estimator.version, tuple(self._swept))
-        if self._transmissibility is None or self._transmissibility[0] != key:
+        cached = self._transmissibility
+        if cached is None or cached[0] != key:
             spectrum = self._estimator.result()
             found = (
                 transmissibility.fields(spectrum, self.settings, self._swept)
                 if spectrum.n_segments >= 1
                 else {}
             )
-            self._transmissibility = (key, found)
-        return copy.deepcopy(self._transmissibility[1])  # a result's fields are its own
+            cached = self._transmissibility = (key, found)
+        return copy.deepcopy(cached[1])  # a result's fields are its own
 
     def assess(self, res: AnalysisResult, extra=()) -> tuple[str, str, list[str]]:
         """(level, message, warnings), level OK, WARN or ERROR (the node adds STALE);
