@@ -369,3 +369,38 @@ def uncached_result(a):
     b = copy.deepcopy(a)
     b._transmissibility = None
     return b.result()
+
+
+def test_a_live_stream_holds_bounded_memory():
+    """A live record has no end: after the first segments, what the analysis holds stops
+    growing (a running r.m.s. history kept per block grew without bound: ~20 MB an hour at
+    1 kHz in the soak, bench/bench_soak.py).
+    """
+    import gc
+    import tracemalloc
+
+    fs, rng = 100.0, np.random.default_rng(5)
+    a = analysis.SeatAnalysis({"resolution_hz": 0.5})
+    t0 = 1.7e9
+
+    def stream(seconds, start):
+        for k in range(start, start + int(seconds)):
+            t = t0 + (k + np.arange(int(fs)) / fs)
+            floor = rng.standard_normal(len(t))
+            for ti, f in zip(t, floor, strict=True):
+                a.push_sample("floor", ti, f)
+                a.push_sample("seat", ti, 9.8 + 1.2 * f)
+            a.process()
+            a.result()
+        return start + int(seconds)
+
+    k = stream(90, 0)  # numpy's cache of small buffers fills meanwhile
+    gc.collect()
+    tracemalloc.start()
+    before = tracemalloc.get_traced_memory()[0]
+    stream(240, k)
+    gc.collect()
+    grown = tracemalloc.get_traced_memory()[0] - before
+    tracemalloc.stop()
+    assert a.result().samples > 320 * fs
+    assert grown < 144 * 1024, f"{grown / 1024:.0f} KB more after 240 s"

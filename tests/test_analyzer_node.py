@@ -6,10 +6,9 @@ of simulated data takes a few seconds; a second analyzer reads geometry_msgs/Acc
 custom topics (x axis) from a publisher in this process, in real time. A probe node in this
 process subscribes to the outputs and calls the services.
 
-Rate note: the analyzer takes about 0.9 of a core for 2 x 1000 Imu messages/s
+Rate note: the analyzer's intake costs most of its CPU at 1 kHz x 2 topics
 (bench/bench_analyzer_node.py), so at 100 Hz x 10 any other load on a 2-core machine made it
-drop most samples, and at x 4 two busy processes beside it still did; 100 Hz x 2 (200
-samples/s per topic) leaves it room.
+drop samples; 100 Hz x 2 (200 samples/s per topic) leaves it room.
 """
 
 import math
@@ -34,6 +33,7 @@ from std_msgs.msg import Float64, Float64MultiArray
 from std_srvs.srv import Trigger
 from waiting import wait_quiet, wait_until
 
+from seat_analysis.weighting import weighting_factor
 from seat_sim import model
 from seat_sim.params import SeatParams
 
@@ -434,6 +434,75 @@ def test_accel_stamped_on_custom_topics_x_axis():
         )
         assert "/rig/platform/accel" in message
         assert analyzer.poll() is None
+    finally:
+        for pub in pubs:
+            probe.node.destroy_publisher(pub)
+        probe.close()
+        out = stop_process(analyzer)
+    assert analyzer.returncode == 0, out
+
+
+def test_exposure_axes_xyz_takes_the_seat_x_and_y_of_live_imu_samples():
+    """exposure_axes xyz: the seat's x and y come from the same raw Imu samples as z. The
+    seat y carries the larger weighted vibration (Wd, k = 1.4), so A(8) is y's.
+    """
+    fs, n = 200.0, 1200
+    analyzer = start(
+        ANALYZER,
+        "-r",
+        "__ns:=/xyz",
+        "-p",
+        "exposure_axes:=xyz",
+        "-p",
+        "resolution_hz:=0.5",
+        "-p",
+        "idle_flush_s:=1.0",
+        "-p",
+        "excitation_topic:=''",
+    )
+    probe = Probe("/xyz")
+    exposure = []
+    name = f"/xyz/analyzer: {STATUS} exposure"
+    probe.node.create_subscription(
+        DiagnosticArray,
+        "/diagnostics",
+        lambda m: exposure.extend(
+            {kv.key: kv.value for kv in s.values} for s in m.status if s.name == name
+        ),
+        50,
+    )
+    qos = QoSProfile(depth=1000, reliability=qos_profile_sensor_data.reliability)
+    pubs = [probe.node.create_publisher(Imu, f"/xyz/{t}/imu", qos) for t in ("floor", "cushion")]
+    try:
+        _wait_for_subscribers(probe, pubs, analyzer)
+        t = np.arange(n) / fs
+        floor = np.random.default_rng(4).standard_normal(n)
+        z = 0.4 * math.sqrt(2) / float(weighting_factor("Wk", 4.0)) * np.sin(8 * np.pi * t)
+        y = 0.5 * math.sqrt(2) / float(weighting_factor("Wd", 1.0)) * np.sin(2 * np.pi * t)
+        msgs = [Imu(), Imu()]
+        t0_ns = time.time_ns()
+        start_wall = time.monotonic()
+        k = 0
+        while k < n:
+            due = min(n, int((time.monotonic() - start_wall) * fs) + 1)
+            for i in range(k, due):
+                sec, nanosec = divmod(t0_ns + round(i * 1e9 / fs), 1_000_000_000)
+                for m in msgs:
+                    m.header.stamp.sec, m.header.stamp.nanosec = sec, nanosec
+                msgs[0].linear_acceleration.z = float(floor[i])
+                msgs[1].linear_acceleration.z = 9.80665 + float(z[i])
+                msgs[1].linear_acceleration.y = float(y[i])
+                pubs[0].publish(msgs[0])
+                pubs[1].publish(msgs[1])
+            k = due
+            time.sleep(0.02)
+        probe.wait_diag(lambda lv, m, v: int(v["received_seat"]) == n, timeout=15.0)
+        wait_until(
+            lambda: any(v.get("a8_axis") == "y" for v in exposure[-3:]),
+            20.0,
+            lambda: f"A(8) of the seat's y; last exposure status: {exposure[-1:]}",
+        )
+        assert float(exposure[-1]["a8"]) == pytest.approx(1.4 * 0.5, rel=0.05)
     finally:
         for pub in pubs:
             probe.node.destroy_publisher(pub)

@@ -16,18 +16,15 @@ import sys
 import time
 from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
-from operator import attrgetter
 
 import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import AccelStamped
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSPolicyKind, QoSProfile, qos_profile_sensor_data
 from rclpy.qos_overriding_options import QoSOverridingOptions
-from sensor_msgs.msg import Imu
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension, String
 from std_srvs.srv import Trigger
 
@@ -39,6 +36,7 @@ from seat_common.ros import (
     stage_parameters,
     watch_parameters,
 )
+from seat_common.ros.samples import ACCEL_TYPES, NO_PUBLISHER_EVENTS, axis_decoder, xyz_decoder
 from seat_common.topics import (
     CONDITION_TOPIC,
     DEFAULT_NAMESPACE,
@@ -64,11 +62,6 @@ from .status import rejections
 NODE_NAME = "analyzer"
 STATUS_TASK = "analyzer"  # status "<node>: analyzer"
 ROWS = ("frequency_hz", "magnitude", "phase_rad", "coherence")
-
-MESSAGE_TYPES = {  # message_type -> (type, field holding the acceleration vector)
-    "imu": (Imu, "linear_acceleration"),
-    "accel_stamped": (AccelStamped, "accel.linear"),
-}
 
 _RESUBSCRIBE_RESET = {"floor_topic", "seat_topic", "message_type", "axis", "exposure_axes"}
 MIXED_WARN_S = 10.0  # WARN this long after samples of several publishers were mixed
@@ -138,17 +131,16 @@ class AnalyzerNode(Node):
         self._mixed_at = dict.fromkeys(STREAMS, -math.inf)
         self._restart_input_clock()
 
-        self._pub_tr = self.create_publisher(Float64MultiArray, TRANSMISSIBILITY_TOPIC, 10)
-        self._pub_peak = self.create_publisher(Float64, PEAK_TOPIC, 10)
-        self._pub_resonance = self.create_publisher(Float64, RESONANCE_TOPIC, 10)
-        self._pub_seat = self.create_publisher(Float64, SEAT_VALUE_TOPIC, 10)
-        self._pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._pub_tr = self._publisher(Float64MultiArray, TRANSMISSIBILITY_TOPIC, 10)
+        self._pub_peak = self._publisher(Float64, PEAK_TOPIC, 10)
+        self._pub_resonance = self._publisher(Float64, RESONANCE_TOPIC, 10)
+        self._pub_seat = self._publisher(Float64, SEAT_VALUE_TOPIC, 10)
+        self._pub_diag = self._publisher(DiagnosticArray, "/diagnostics", 10)
         self._pub_exposure = {
-            name: self.create_publisher(Float64, topic, 10)
-            for name, topic in _EXPOSURE_TOPICS.items()
+            name: self._publisher(Float64, topic, 10) for name, topic in _EXPOSURE_TOPICS.items()
         }
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self._pub_condition = self.create_publisher(String, CONDITION_TOPIC, latched)
+        self._pub_condition = self._publisher(String, CONDITION_TOPIC, latched)
         self.create_service(Trigger, "~/reset", self._on_reset)
 
         self._subscribe_inputs()
@@ -253,6 +245,10 @@ class AnalyzerNode(Node):
         name = self._values_now["floor_topic" if stream == "floor" else "seat_topic"]
         return self.resolve_topic_name(name)
 
+    def _publisher(self, msg_type, topic: str, qos):
+        """A result publisher without the default event handlers (NO_PUBLISHER_EVENTS)."""
+        return self.create_publisher(msg_type, topic, qos, event_callbacks=NO_PUBLISHER_EVENTS)
+
     def _input_qos(self) -> QoSProfile:
         return QoSProfile(
             depth=self._values_now["qos_depth"],
@@ -262,31 +258,39 @@ class AnalyzerNode(Node):
         )
 
     def _subscribe_inputs(self) -> None:
+        """Raw subscriptions (samples decoded from the CDR, samples.py), best effort unless
+        qos_overrides.<topic>.subscription.reliability says reliable (read-only, from the
+        command line): depth stays `qos_depth`.
+        """
         for sub in self._subs.values():
             self.destroy_subscription(sub)
         v = self._values_now
-        msg_type, field = MESSAGE_TYPES[v["message_type"]]
-        value_of = attrgetter(f"{field}.{v['axis']}")
-        # best effort unless qos_overrides.<topic>.subscription.reliability says reliable
-        # (read-only, from the command line): depth stays `qos_depth`
+        msg_type = ACCEL_TYPES[v["message_type"]][0]
         overrides = QoSOverridingOptions(policy_kinds=(QoSPolicyKind.RELIABILITY,))
 
         def subscribe(topic: str, callback: Callable):
             return self.create_subscription(
-                msg_type, topic, callback, self._input_qos(), qos_overriding_options=overrides
+                msg_type,
+                topic,
+                callback,
+                self._input_qos(),
+                qos_overriding_options=overrides,
+                raw=True,
             )
 
+        horizontal = self._analysis.wants_horizontal  # exposure_axes xyz: the seat's x, y too
+        decode = axis_decoder(v["message_type"], v["axis"])
         self._subs = {
-            stream: subscribe(self._topic(stream), self._input_callback(stream, value_of))
+            stream: subscribe(self._topic(stream), self._input_callback(stream, decode))
             for stream in STREAMS
-            if not (stream == "seat" and self._analysis.wants_horizontal)
+            if not (stream == "seat" and horizontal)
         }
-        if self._analysis.wants_horizontal:  # exposure_axes xyz: the seat's x, y as well
+        if horizontal:
             self._subs["seat"] = subscribe(
-                self._topic("seat"), self._seat_xyz_callback(attrgetter(field))
+                self._topic("seat"), self._seat_xyz_callback(xyz_decoder(v["message_type"]))
             )
 
-    def _input_callback(self, stream: str, value_of: Callable) -> Callable:
+    def _input_callback(self, stream: str, decode: Callable) -> Callable:
         """push the sample; count the steps back of the writer's sequence number (each
         publisher numbers its own messages: steps back mean several publishers' mixed).
         """
@@ -294,9 +298,8 @@ class AnalyzerNode(Node):
         last = [-1]
         steps = self._sequence_steps
 
-        def on_sample(msg, info) -> None:
-            stamp = msg.header.stamp
-            push(stream, stamp.sec + stamp.nanosec * 1e-9, value_of(msg))
+        def on_sample(raw: bytes, info) -> None:
+            push(stream, *decode(raw))
             seq = info.get("publication_sequence_number")
             if seq is not None:
                 if seq <= last[0]:
@@ -325,16 +328,14 @@ class AnalyzerNode(Node):
                 )
         return out
 
-    def _seat_xyz_callback(self, vector_of: Callable) -> Callable:
+    def _seat_xyz_callback(self, decode: Callable) -> Callable:
         push = self._analysis.push_sample
 
-        def on_sample(msg) -> None:
-            stamp = msg.header.stamp
-            t = stamp.sec + stamp.nanosec * 1e-9
-            vec = vector_of(msg)
-            push("seat", t, vec.z)
-            push("seat_x", t, vec.x)
-            push("seat_y", t, vec.y)
+        def on_sample(raw: bytes) -> None:
+            t, (x, y, z) = decode(raw)
+            push("seat", t, z)
+            push("seat_x", t, x)
+            push("seat_y", t, y)
 
         return on_sample
 

@@ -250,7 +250,7 @@ class WeightedStreams:
 
     STREAMS = ("floor", "seat")
 
-    def __init__(self, kind: str, fs: float, tau_s: float = 1.0, history_rate_hz=10.0):
+    def __init__(self, kind: str, fs: float, tau_s: float = 1.0, history_rate_hz=None):
         self.filters = {k: WeightingFilter(kind, fs) for k in self.STREAMS}
         self.metrics = {
             k: ComfortMetrics(fs, tau_s, history_rate_hz=history_rate_hz) for k in self.STREAMS

@@ -20,7 +20,7 @@ from . import records
 from .errors import BagError, reindex_hint
 from .metadata import read_metadata
 from .qos import QosSpec, offered_qos_yaml
-from .records import ACCEL_MSGTYPES, AXIS_OFFSET, FLOAT64, IMU, NS, Fallback
+from .records import ACCEL_MSGTYPES, AXIS_OFFSET, FLOAT64, NS, Fallback
 from .storage import McapStorage, RosbagsStorage, Storage
 
 
@@ -135,7 +135,7 @@ class _AccelCollector(_Collector):
             return records.stamped_vector(raw, self.msgtype, self.axis)
         except Fallback:
             msg = self.storage.deserialize(raw, self.msgtype)
-            vec = msg.linear_acceleration if self.msgtype == IMU else msg.accel.linear
+            vec = records.acceleration_vector(msg, self.msgtype)
             return msg.header.stamp.sec, msg.header.stamp.nanosec, getattr(vec, self.axis)
 
     def decode_block(self, buf, start, size):

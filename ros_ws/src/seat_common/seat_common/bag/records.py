@@ -222,10 +222,10 @@ class Fallback(Exception):
     """Not plain CDR of the expected layout: use the full deserialiser."""
 
 
-def stamped_vector(raw: bytes | memoryview, msgtype: str, axis: str) -> tuple[int, int, float]:
-    """(sec, nanosec, value) straight from the CDR of an Imu (linear_acceleration) or
-    AccelStamped (accel.linear) message; Fallback for anything but plain CDR (little or big
-    endian) of exactly the expected size.
+def _vector_at(raw: bytes | memoryview, msgtype: str) -> tuple[str, int, int, int]:
+    """(byte order, sec, nanosec, offset of the acceleration Vector3) of an Imu
+    (linear_acceleration) or AccelStamped (accel.linear) message's CDR; Fallback for anything
+    but plain CDR (little or big endian) of exactly the expected size.
     """
     before, after = LAYOUT[msgtype]
     if len(raw) < 16 or raw[0] != 0 or raw[1] > 1:
@@ -235,8 +235,25 @@ def stamped_vector(raw: bytes | memoryview, msgtype: str, axis: str) -> tuple[in
     header_end = (12 + slen + 7) & ~7
     if not 0 <= len(raw) - 4 - header_end - after < 4:
         raise Fallback
-    (value,) = struct.unpack_from(order + "d", raw, 4 + header_end + before + AXIS_OFFSET[axis])
+    return order, sec, nanosec, 4 + header_end + before
+
+
+def stamped_vector(raw: bytes | memoryview, msgtype: str, axis: str) -> tuple[int, int, float]:
+    """(sec, nanosec, value of one axis) straight from the CDR; Fallback (see _vector_at)."""
+    order, sec, nanosec, at = _vector_at(raw, msgtype)
+    (value,) = struct.unpack_from(order + "d", raw, at + AXIS_OFFSET[axis])
     return sec, nanosec, value
+
+
+def stamped_xyz(raw: bytes | memoryview, msgtype: str) -> tuple[int, int, tuple[float, ...]]:
+    """(sec, nanosec, (x, y, z)) straight from the CDR; Fallback (see _vector_at)."""
+    order, sec, nanosec, at = _vector_at(raw, msgtype)
+    return sec, nanosec, struct.unpack_from(order + "3d", raw, at)
+
+
+def acceleration_vector(msg: Any, msgtype: str) -> Any:
+    """The acceleration Vector3 of a deserialised Imu or AccelStamped message."""
+    return msg.linear_acceleration if msgtype == IMU else msg.accel.linear
 
 
 def float64_value(raw: bytes | memoryview) -> float:
