@@ -350,6 +350,15 @@ def test_stale_when_the_simulator_stops(rig):
     assert analyzer.poll() is None
 
 
+def _close(probe, pubs, analyzer) -> str:
+    """Destroy the probe's publishers (None: none), close it, stop the analyzer: its output."""
+    for pub in pubs:
+        if pub is not None:
+            probe.node.destroy_publisher(pub)
+    probe.close()
+    return stop_process(analyzer)
+
+
 def _wait_for_subscribers(probe, pubs, analyzer, timeout=30.0):
     """Every publisher matched to the analyzer's subscriptions, both ways (else fail with
     the analyzer's output). The publishers' side: their subscription counts. The analyzer's:
@@ -403,20 +412,13 @@ def test_accel_stamped_on_custom_topics_x_axis():
         seat = 1.5 * floor
         noise = rng.standard_normal((2, n)) + 9.80665
         msgs = [AccelStamped(), AccelStamped()]
-        t0_ns = time.time_ns()
-        start_wall = time.monotonic()
-        k = 0
-        while k < n:
-            due = min(n, int((time.monotonic() - start_wall) * fs) + 1)
-            for i in range(k, due):
-                stamp_ns = t0_ns + round(i * 1e9 / fs)
-                for j, (m, pub, x) in enumerate(zip(msgs, pubs, (floor, seat), strict=True)):
-                    m.header.stamp.sec, m.header.stamp.nanosec = divmod(stamp_ns, 1_000_000_000)
-                    m.accel.linear.x = float(x[i])
-                    m.accel.linear.z = float(noise[j, i])
-                    pub.publish(m)
-            k = due
-            time.sleep(0.02)  # real time: the samples due are sent in batches every 20 ms
+
+        def fill(i):
+            for j, (m, x) in enumerate(zip(msgs, (floor, seat), strict=True)):
+                m.accel.linear.x = float(x[i])
+                m.accel.linear.z = float(noise[j, i])
+
+        _publish_in_real_time(pubs, msgs, fill, n, 0, time.time_ns(), fs)
         _, _, values = probe.wait_diag(lambda lv, m, v: int(v["received_floor"]) == n, timeout=15.0)
         assert int(values["received_seat"]) == n and values["rejected_samples"] == "0"
         assert values["message_type"] == "accel_stamped" and values["axis"] == "x"
@@ -435,10 +437,7 @@ def test_accel_stamped_on_custom_topics_x_axis():
         assert "/rig/platform/accel" in message
         assert analyzer.poll() is None
     finally:
-        for pub in pubs:
-            probe.node.destroy_publisher(pub)
-        probe.close()
-        out = stop_process(analyzer)
+        out = _close(probe, pubs, analyzer)
     assert analyzer.returncode == 0, out
 
 
@@ -480,22 +479,13 @@ def test_exposure_axes_xyz_takes_the_seat_x_and_y_of_live_imu_samples():
         z = 0.4 * math.sqrt(2) / float(weighting_factor("Wk", 4.0)) * np.sin(8 * np.pi * t)
         y = 0.5 * math.sqrt(2) / float(weighting_factor("Wd", 1.0)) * np.sin(2 * np.pi * t)
         msgs = [Imu(), Imu()]
-        t0_ns = time.time_ns()
-        start_wall = time.monotonic()
-        k = 0
-        while k < n:
-            due = min(n, int((time.monotonic() - start_wall) * fs) + 1)
-            for i in range(k, due):
-                sec, nanosec = divmod(t0_ns + round(i * 1e9 / fs), 1_000_000_000)
-                for m in msgs:
-                    m.header.stamp.sec, m.header.stamp.nanosec = sec, nanosec
-                msgs[0].linear_acceleration.z = float(floor[i])
-                msgs[1].linear_acceleration.z = 9.80665 + float(z[i])
-                msgs[1].linear_acceleration.y = float(y[i])
-                pubs[0].publish(msgs[0])
-                pubs[1].publish(msgs[1])
-            k = due
-            time.sleep(0.02)
+
+        def fill(i):
+            msgs[0].linear_acceleration.z = float(floor[i])
+            msgs[1].linear_acceleration.z = 9.80665 + float(z[i])
+            msgs[1].linear_acceleration.y = float(y[i])
+
+        _publish_in_real_time(pubs, msgs, fill, n, 0, time.time_ns(), fs)
         probe.wait_diag(lambda lv, m, v: int(v["received_seat"]) == n, timeout=15.0)
         wait_until(
             lambda: any(v.get("a8_axis") == "y" for v in exposure[-3:]),
@@ -504,34 +494,42 @@ def test_exposure_axes_xyz_takes_the_seat_x_and_y_of_live_imu_samples():
         )
         assert float(exposure[-1]["a8"]) == pytest.approx(1.4 * 0.5, rel=0.05)
     finally:
-        for pub in pubs:
-            probe.node.destroy_publisher(pub)
-        probe.close()
-        out = stop_process(analyzer)
+        out = _close(probe, pubs, analyzer)
     assert analyzer.returncode == 0, out
 
 
-def _publish_in_real_time(pubs, msgs, floor, seat, first, stamp0_ns, fs, clock_pub=None):
-    """Samples first.. of both streams as sensor_msgs/Imu z, stamped stamp0 + i / fs, at fs;
-    with clock_pub, /clock follows the stamps (and stops with them).
+def _publish_in_real_time(pubs, msgs, fill, n, first, stamp0_ns, fs, clock_pub=None):
+    """Samples first..n-1 of both streams, stamped stamp0 + i / fs, in real time at fs (the
+    samples due sent every 20 ms): fill(i) sets sample i's values in msgs; with clock_pub,
+    /clock follows the stamps (and stops with them).
     """
-    n = len(floor)
     start_wall = time.monotonic()
     k = first
     while k < n:
         due = min(n, first + int((time.monotonic() - start_wall) * fs) + 1)
         for i in range(k, due):
             sec, nanosec = divmod(stamp0_ns + round(i * 1e9 / fs), 1_000_000_000)
-            for m, pub, x in zip(msgs, pubs, (floor, seat), strict=True):
+            for m in msgs:
                 m.header.stamp.sec, m.header.stamp.nanosec = sec, nanosec
-                m.linear_acceleration.z = float(x[i])
+            fill(i)
+            for m, pub in zip(msgs, pubs, strict=True):
                 pub.publish(m)
         if clock_pub is not None and due > k:
             clock = Clock()
             clock.clock.sec, clock.clock.nanosec = sec, nanosec
             clock_pub.publish(clock)
         k = due
-        time.sleep(0.02)  # real time: the samples due are sent in batches every 20 ms
+        time.sleep(0.02)
+
+
+def _imu_z(msgs, floor, seat):
+    """fill(i) of _publish_in_real_time: floor and seat as the two Imu messages' z."""
+
+    def fill(i):
+        msgs[0].linear_acceleration.z = float(floor[i])
+        msgs[1].linear_acceleration.z = float(seat[i])
+
+    return fill
 
 
 @pytest.mark.parametrize("sim_time", [False, True], ids=["wall_clock", "sim_time"])
@@ -594,9 +592,8 @@ def test_idle_input_publishes_the_offline_result_and_resumed_input_continues(sim
         )
         msgs = [Imu(), Imu()]
         for part, (first, last) in enumerate(((0, n1), (n1, n)), start=1):
-            _publish_in_real_time(
-                pubs, msgs, floor[:last], seat[:last], first, stamp0_ns, fs, clock_pub
-            )
+            fill = _imu_z(msgs, floor, seat)
+            _publish_in_real_time(pubs, msgs, fill, last, first, stamp0_ns, fs, clock_pub)
             offline = analyze_records(
                 stamps[:last], floor[:last], stamps[:last], seat[:last], {"resolution_hz": 1.0}
             )
@@ -628,11 +625,7 @@ def test_idle_input_publishes_the_offline_result_and_resumed_input_continues(sim
             assert float(values["duration_s"]) == pytest.approx(last / fs, abs=1.5 / fs)
         assert analyzer.poll() is None
     finally:
-        for pub in [*pubs, clock_pub]:
-            if pub is not None:
-                probe.node.destroy_publisher(pub)
-        probe.close()
-        out = stop_process(analyzer)
+        out = _close(probe, [*pubs, clock_pub], analyzer)
     assert analyzer.returncode == 0, out
 
 

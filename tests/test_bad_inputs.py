@@ -266,6 +266,9 @@ def bags(tmp_path_factory):
     (root / "table_1e9.csv").write_text(table + "1e9,1.0\n")
     (root / "table_twice.csv").write_text(table + "2,1.3\n")
     (root / "params.yaml").write_text("simulator:\n  ros__parameters:\n    K1: 4.0e4\n")
+    (root / "params_twice.yaml").write_text(
+        "simulator:\n  ros__parameters:\n    K1: 4.0e4\n    C1: 900.0\n    K1: 5.0e4\n"
+    )
     made["table"] = Path(model.__file__).parent.parent / "config" / "paper_table1.csv"
     made["mcap"] = next(clean_bag.glob("*.mcap"))
     return made
@@ -310,7 +313,11 @@ CLI_CASES = [
      "--duration 5 --json {w}/a.json", 1, "must be above f_start"),
     ("simulate_params_file_exponent", "simulate --params-file {root}/params.yaml --duration 2 "
      "--json {w}/a.json", 0, ""),
+    ("simulate_params_file_key_twice", "simulate --params-file {root}/params_twice.yaml "
+     "--duration 2 --json {w}/a.json", 1, "duplicate key 'K1' (line 5)"),
     ("demo_rate", "demo --rate 1e7 --output {w}/demo", 2, "--rate: rate = 1e+07 Hz is above"),
+    ("demo_speed_negative", "demo --speed -1 --output {w}/demo",
+     2, "--speed: speed_factor = -1 is below its minimum 0.01"),
     ("demo_optimize_timeout", "demo --optimize-timeout -1 --output {w}/demo",
      2, "--optimize-timeout must be a positive"),
     ("bringup_duration_nan", "bringup {w}/suite.yaml --duration nan", 2,
@@ -340,6 +347,12 @@ CLI_CASES = [
      1, "K1 = -1e+09 N/m is below its minimum 1000"),
     ("calibrate_unknown_bound", "calibrate {table} --bound Kx=1:2 -o {w}/p.yaml",
      1, "unknown seat parameter 'Kx'"),
+    ("calibrate_rms_nan", "calibrate {table} --rms nan -o {w}/p.yaml",
+     2, "argument --rms: must be > 0, got nan"),
+    ("calibrate_amplitude_inf", "calibrate {table} --amplitude-mm inf -o {w}/p.yaml",
+     2, "argument --amplitude-mm: must be > 0, got inf"),
+    ("calibrate_seed_negative", "calibrate {table} --seed -1 -o {w}/p.yaml",
+     2, "argument --seed: must be >= 0, got -1"),
 ]  # fmt: skip
 
 

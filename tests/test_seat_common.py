@@ -77,6 +77,7 @@ def test_reader_sections_wildcards_namespaces_and_errors(tmp_path):
         ("/**:\n  ros__parameters:\n    K1:\n", "'K1' has no value"),
         ("/**:\n  ros__parameters:\n    v: [1, 2.5]\n", "one scalar type"),
         ("- 1\n", "no node sections"),
+        ("/**:\n  ros__parameters:\n    K1: 1.0\n    K1: 2.0\n", r"duplicate key 'K1' \(line 4\)"),
     ]:
         path.write_text(text)
         with pytest.raises(ValueError, match=words):

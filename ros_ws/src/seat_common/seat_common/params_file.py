@@ -74,7 +74,11 @@ def _node_value(node, where: str):
     if isinstance(node, MappingNode):
         out = {}
         for key, value in node.value:
-            out[str(_node_value(key, where))] = _node_value(value, where)
+            name = str(_node_value(key, where))
+            if name in out:  # YAML 1.2 (3.2.1.1): keys are unique; last-wins would hide one
+                line = key.start_mark.line + 1
+                raise ValueError(f"{where}: duplicate key '{name}' (line {line})")
+            out[name] = _node_value(value, where)
         return out
     raise ValueError(f"{where}: unsupported YAML node {type(node).__name__}")
 

@@ -114,10 +114,11 @@ def check_number(
         raise ValueError(f"{name} must be {what} [{unit}], got {value!r}")
     if not math.isfinite(value):
         raise ValueError(f"{name} must be finite, got {value}")
+    quantity = f"{value:g}" if unit in ("", "-", "1") else f"{value:g} {unit}"  # "1": ratio
     if minimum is not None and value < minimum:
-        raise ValueError(f"{name} = {value:g} {unit} is below its minimum {minimum:g}")
+        raise ValueError(f"{name} = {quantity} is below its minimum {minimum:g}")
     if maximum is not None and value > maximum:
-        raise ValueError(f"{name} = {value:g} {unit} is above its maximum {maximum:g}")
+        raise ValueError(f"{name} = {quantity} is above its maximum {maximum:g}")
 
 
 def _spec(name: str, specs: Specs, what: str) -> SettingSpec:
