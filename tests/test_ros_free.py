@@ -17,6 +17,7 @@ SRC = Path(__file__).resolve().parents[1] / "ros_ws" / "src"
 
 ROS_MODULES = (  # nodes, their shared ROS helpers, the executables around them
     "seat_common.ros",
+    "seat_common.ros.samples",
     "seat_sim.simulator_node",
     "seat_analysis.analyzer_node",
     "seat_optimizer.optimizer_node",
