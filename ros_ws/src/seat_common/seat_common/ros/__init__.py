@@ -1,7 +1,7 @@
-"""ROS shell helpers shared by every seatvib node (the only seat_common module that imports
-rclpy): parameters declared from SettingSpec tables, integer to double coercion, the
-validate/apply parameter callbacks, diagnostics, the Jazzy main() pattern and the node of a
-command-line tool (record_bag, play_bag).
+"""ROS shell helpers shared by every seatvib node (with samples.py, the only part of
+seat_common that imports rclpy): parameters declared from SettingSpec tables, integer to
+double coercion, the validate/apply parameter callbacks, diagnostics, the Jazzy main()
+pattern and the node of a command-line tool (record_bag, play_bag).
 """
 
 from __future__ import annotations
