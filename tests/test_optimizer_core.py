@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from pymoo.indicators.hv import Hypervolume
 from tensors import assert_close
 
 from seat_analysis import analysis
@@ -162,6 +163,46 @@ def test_non_dominated_and_spread_subset():
     assert list(fronts.non_dominated(F)) == [0, 1, 3]
     idx = fronts.spread_subset(np.array([[i, 10 - i] for i in range(11)], float), 3)
     assert list(idx) == [0, 5, 10]
+
+
+def test_hypervolume_subset_fills_the_largest_gaps_first():
+    # a convex front: the greedy pick adds most hypervolume at each step (Guerreiro 2016)
+    t = np.linspace(0.0, 1.0, 41)
+    F = np.c_[t, (1.0 - np.sqrt(t)) ** 2] * 0.9
+    ref = np.array([1.0, 1.0])
+    idx = fronts.hypervolume_subset(F, 5, ref)
+    assert len(idx) == 5 == len(set(idx.tolist()))
+    hv = Hypervolume(ref_point=ref)
+    h = hv.do(F[idx])
+    assert h > hv.do(F[fronts.spread_subset(F, 5)])
+    # each pick is the best single addition given those before it
+    first = max(range(len(F)), key=lambda i: hv.do(F[i : i + 1]))
+    assert idx[0] == first
+    # rows already verified count: the pick goes elsewhere, never onto them
+    base = F[[first]]
+    again = fronts.hypervolume_subset(F, 5, ref, base)
+    assert first not in again.tolist() and hv.do(np.vstack([base, F[again]])) >= h
+
+
+def test_start_sampling_puts_the_start_designs_first_and_draws_the_rest_as_pymoo_does():
+    from pymoo.core.problem import Problem
+    from pymoo.operators.sampling.rnd import FloatRandomSampling
+
+    prob = Problem(n_var=2, n_obj=1, xl=np.zeros(2), xu=np.ones(2))
+    start = np.array([[0.5, 0.5], [2.0, -1.0]])
+    X = nsga.StartSampling(start).do(prob, 6, random_state=np.random.default_rng(3)).get("X")
+    R = FloatRandomSampling().do(prob, 6, random_state=np.random.default_rng(3)).get("X")
+    np.testing.assert_array_equal(X[:2], [[0.5, 0.5], [1.0, 0.0]])  # clipped to the bounds
+    np.testing.assert_array_equal(X[2:], R[2:])
+    assert len(nsga.StartSampling(np.zeros((9, 2))).do(prob, 4).get("X")) == 4
+
+
+def test_hypervolume_subset_skips_rows_that_add_nothing():
+    F = np.array([[0.2, 0.8], [0.5, 0.5], [0.6, 0.6], [1.2, 0.1], [0.5, 0.5], [np.nan, 0.1]])
+    idx = fronts.hypervolume_subset(F, 10, [1.0, 1.0])
+    # (0.6, 0.6) is dominated, (1.2, 0.1) beyond the reference point, a duplicate adds 0
+    assert sorted(idx.tolist()) in ([0, 1], [0, 4])
+    assert len(fronts.hypervolume_subset(F, 10, [0.1, 0.1])) == 0
 
 
 # --------------------------------------------------------------------------- GA-BP

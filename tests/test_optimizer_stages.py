@@ -16,12 +16,13 @@ from seat_optimizer import stages as st
 from seat_optimizer.blas import single_threaded_blas
 from seat_optimizer.cancel import OptimizationCancelled
 from seat_optimizer.executors import InProcessExecutor, TrueModelEvaluator, evaluate_designs
-from seat_optimizer.fronts import hypervolume, non_dominated
+from seat_optimizer.fronts import hypervolume, hypervolume_subset, non_dominated, spread_subset
 from seat_optimizer.nsga import reference_front
 from seat_optimizer.problems import build_problem
 from seat_optimizer.space import design_from_dict, design_of
 from seat_optimizer.stages.infill import dedupe, infill_pick
 from seat_optimizer.stages.report import design_rows
+from seat_optimizer.stages.verify import verify_pick
 from seat_sim.params import SeatParams
 
 pytestmark = pytest.mark.unit
@@ -142,6 +143,61 @@ def test_search_proposes_the_surrogates_front():
     np.testing.assert_allclose(plain.F, model.predict(plain.X), rtol=1e-9)
     np.testing.assert_array_equal(st.search(ctx, model, 0).X, p.X)  # the run's seed
     assert not np.array_equal(st.search(ctx, model, 1).X, p.X)
+
+
+def test_a_search_started_from_simulated_front_designs_keeps_what_they_reach():
+    ctx = make_ctx(
+        surrogate="gp",
+        gp_restarts=0,
+        nsga_start="front",
+        nsga_generations=3,
+        surrogate_sd_penalty=0,
+    )
+    s = st.sample(ctx)
+    model = ctx.fit_surrogate(s.X, s.Y)
+    start = st.start_designs(ctx, s.X, s.Y)
+    # the LHS samples on the feasible non-dominated front (the paper problem: no limits)
+    front = ctx.problem.front(s.Y)
+    assert 0 < len(start) <= ctx.config.nsga_population // 2
+    assert all(any(np.array_equal(x, y) for y in s.X[front]) for x in start)
+    p = st.search(ctx, model, 0, start=start)
+    # NSGA-II is elitist (a front smaller than the population survives whole): its front is
+    # at least as good as every design it started from
+    F0 = model.predict(start)[:, :2]
+    assert all(np.any(np.all(f + 1e-12 >= p.F, axis=1)) for f in F0)
+    assert st.start_designs(make_ctx(nsga_start="random"), s.X, s.Y) is None
+
+
+def test_verify_picks_the_rule_s_design_then_those_adding_the_most_hypervolume_to_the_pool():
+    ctx = make_ctx(verify_selection="hypervolume", verify_points=4)
+    t = np.linspace(0.05, 0.95, 30)
+    F = np.c_[t, (1.0 - np.sqrt(t)) ** 2 + 0.05]
+    prop = st.Proposals(np.zeros((30, 4)), F, F, 0.0)
+    pool = st.Pool()
+    pool.add(np.zeros((2, 4)), F[[3, 20]], F[[3, 20]] + [0.0, 0.01], "infill 1")
+    ctx.baseline_objectives = np.array([1.0, 1.0])
+    pick = verify_pick(ctx, prop, pool)
+    first = ctx.select(F)
+    base = np.vstack([F[[3, 20]] + [0.0, 0.01], F[[first]]])
+    rest = hypervolume_subset(F, 3, [1.0, 1.0], base)
+    np.testing.assert_array_equal(pick, np.sort(np.r_[first, rest]))
+    assert first not in rest
+    assert 3 not in pick or 20 not in pick  # the pool's designs are already there
+    # the improve rule's design (the lowest first objective within the base seat's second)
+    # adds a sliver of hypervolume at the box's edge, yet is always verified
+    imp = make_ctx(verify_selection="hypervolume", verify_points=4, decision="improve")
+    imp.baseline_objectives = np.array([1.0, F[25, 1] + 1e-9])
+    assert imp.select(F) == 25 and 25 not in hypervolume_subset(F, 4, imp.baseline_objectives)
+    assert 25 in verify_pick(imp, prop, st.Pool())
+    # no reference point (the base seat not evaluable), or spread chosen: evenly spread
+    for c in (make_ctx(verify_selection="spread", verify_points=4), ctx):
+        if c is ctx:
+            c.baseline_objectives = None
+        np.testing.assert_array_equal(verify_pick(c, prop, pool), spread_subset(F, 4))
+    # more designs than add any: the rest evenly spread
+    ctx.baseline_objectives = np.array([0.5, 1.0])
+    pick = verify_pick(ctx, prop, pool)
+    assert len(pick) == 4 == len(set(pick.tolist()))
 
 
 def test_the_improving_region_searches_and_simulates_only_designs_predicted_to_improve():

@@ -1,5 +1,6 @@
 """Fronts of objective vectors (minimisation): non-dominated filter, an even spread along a
-front, the decision rules (knee, pymoo's ASF) and pymoo's hypervolume indicator.
+front or the subset adding the most hypervolume, the decision rules (knee, pymoo's ASF) and
+pymoo's hypervolume indicator.
 """
 
 from __future__ import annotations
@@ -45,6 +46,32 @@ def spread_subset(F, k: int) -> np.ndarray:
         return order
     ranks = np.unique(np.round(np.linspace(0, len(F) - 1, k)).astype(int))
     return order[ranks]
+
+
+def hypervolume_subset(F, k: int, ref_point, base=None) -> np.ndarray:
+    """Indices of at most k rows of F picked one at a time, each the row adding the most
+    hypervolume (pymoo, reference point `ref_point`) to the rows `base` and those picked
+    before it: greedy hypervolume subset selection (Guerreiro, Fonseca & Paquete 2016).
+    Stops early when no row adds any (dominated, or not better than the reference point).
+    """
+    F = np.asarray(F, float)
+    ref = np.asarray(ref_point, float)
+    cur = np.zeros((0, F.shape[1])) if base is None else np.asarray(base, float)
+    cur = cur[np.all(cur < ref, axis=1)]
+    hv = Hypervolume(ref_point=ref)
+    h_cur = hv.do(cur) if len(cur) else 0.0
+    left = [i for i in range(len(F)) if np.all(np.isfinite(F[i])) and np.all(F[i] < ref)]
+    picked: list[int] = []
+    while left and len(picked) < k:
+        gains = [hv.do(np.vstack([cur, F[i]])) - h_cur for i in left]
+        j = int(np.argmax(gains))
+        if gains[j] <= 0.0:
+            break
+        i = left.pop(j)
+        picked.append(i)
+        cur = np.vstack([cur, F[i]])
+        h_cur += gains[j]
+    return np.array(picked, dtype=int)
 
 
 def relative_error_pct(predicted, simulated) -> float:

@@ -10,8 +10,10 @@ from collections.abc import Callable, Mapping
 import numpy as np
 from pymoo.algorithms.moo.nsga2 import NSGA2
 from pymoo.core.problem import Problem as PymooProblem
+from pymoo.core.sampling import Sampling
 from pymoo.operators.crossover.sbx import SBX
 from pymoo.operators.mutation.pm import PM
+from pymoo.operators.sampling.rnd import FloatRandomSampling
 
 from .cancel import Cancel, check_cancel
 from .problems import Problem, build_problem
@@ -119,13 +121,30 @@ def nsga_settings(s: Mapping, population: int | None = None, generations: int | 
     }
 
 
-def _nsga2(settings: dict) -> NSGA2:
+class StartSampling(Sampling):
+    """pymoo's random initial population with its first rows replaced by `start` (designs
+    known to be good, clipped to the bounds; at most the population).
+    """
+
+    def __init__(self, start):
+        super().__init__()
+        self.start = np.atleast_2d(np.asarray(start, float))
+
+    def _do(self, problem, n_samples, *args, random_state=None, **kwargs):
+        X = FloatRandomSampling().do(problem, n_samples, random_state=random_state).get("X")
+        k = min(len(self.start), n_samples)
+        X[:k] = np.clip(self.start[:k], problem.xl, problem.xu)
+        return X
+
+
+def _nsga2(settings: dict, start=None) -> NSGA2:
     if settings["mutation_per"] == "variable":
         mut = PM(prob=1.0, prob_var=settings["mutation"], eta=settings["mutation_eta"])
     else:
         mut = PM(prob=settings["mutation"], eta=settings["mutation_eta"])
     return NSGA2(
         pop_size=settings["population"],
+        sampling=FloatRandomSampling() if start is None or not len(start) else StartSampling(start),
         crossover=SBX(prob=settings["crossover"], eta=settings["crossover_eta"]),
         mutation=mut,
         eliminate_duplicates=True,
@@ -139,12 +158,14 @@ def run_nsga2(
     stage: str = "nsga2",
     progress: Callable[[int, float], None] | None = None,
     cancel: Cancel | None = None,
+    start=None,
 ):
     """NSGA-II (pymoo, ask/advance loop) -> (X, F) of the final non-dominated set, sorted by
-    the first objective. `cancel` is polled before every generation; `progress(generation,
-    fraction)` after.
+    the first objective; the initial population random, or starting from the designs
+    `start`. `cancel` is polled before every generation; `progress(generation, fraction)`
+    after.
     """
-    algo = _nsga2(settings)
+    algo = _nsga2(settings, start)
     n_gen = settings["generations"]
     algo.setup(problem, termination=("n_gen", n_gen), seed=int(seed), verbose=False)
     gen = 0

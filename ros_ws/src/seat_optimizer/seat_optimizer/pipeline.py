@@ -27,6 +27,7 @@ from .stages import (
     infill,
     report,
     sample,
+    start_designs,
     verify,
 )
 
@@ -80,7 +81,8 @@ def _run(cfg: OptimizerConfig, progress, cancel, executor) -> dict:
         samples = sample(ctx)
         assessment = assess(ctx, samples)
         grown = infill(ctx, assessment.model, samples)
-        proposals = final_search(ctx, grown.model, grown.nsga_seconds)
+        start = start_designs(ctx, grown.X_train, grown.Y_train)
+        proposals = final_search(ctx, grown.model, grown.nsga_seconds, start)
         verified = verify(ctx, proposals, grown.pool)
     decision = decide(ctx, samples, verified)
     hv = hypervolume_report(ctx, samples, grown, verified, decision)

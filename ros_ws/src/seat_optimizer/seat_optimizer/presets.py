@@ -12,12 +12,13 @@ from typing import Any
 
 # The pipelines: the values each gives the settings a config does not set itself
 # (settings.with_pipeline). `improved` is the settings table's defaults (GP + infill: 20
-# LHS samples + 6 rounds x 5 infill + 50 verified = 100 true simulations, the searches
-# restricted to designs predicted to improve on the base seat, the last one with a
-# population of 100; one accuracy run), so it overrides nothing; `paper` is the paper's
-# Table 3 pipeline (GA-BP with its safeguards, 30 LHS samples, 50 verified = 80, no infill,
-# the whole front, accuracy over 10 training runs as Table 4) and what `pipeline = auto`
-# stands for on the paper problem.
+# LHS samples + 6 rounds x 5 infill + 50 verified = 100 true simulations; NSGA-II runs of
+# 300 generations starting from the simulated front, restricted to designs predicted to
+# improve on the base seat, the last one with a population of 100; the verified designs
+# those adding the most hypervolume; one accuracy run), so it overrides nothing; `paper` is
+# the paper's Table 3 pipeline (GA-BP with its safeguards, 30 LHS samples, NSGA-II 50 x 100
+# from random, 50 verified spread evenly = 80, no infill, the whole front, accuracy over 10
+# training runs as Table 4) and what `pipeline = auto` stands for on the paper problem.
 PIPELINES: Mapping[str, Mapping[str, Any]] = MappingProxyType(
     {
         "improved": MappingProxyType({}),
@@ -28,7 +29,10 @@ PIPELINES: Mapping[str, Mapping[str, Any]] = MappingProxyType(
                 "infill_rounds": 0,
                 "infill_points": 10,
                 "verify_points": 50,
-                "nsga_final_population": 0,  # Table 3's NSGA-II, 50 x 100, every run
+                "verify_selection": "spread",
+                "nsga_final_population": 0,  # Table 3's NSGA-II, 50 x 100 from random, every run
+                "nsga_generations": 100,
+                "nsga_start": "random",
                 "front_region": "whole",
                 "surrogate_sd_penalty": 1.0,
                 "accuracy_seeds": 10,  # Table 4: the average of 10 training runs

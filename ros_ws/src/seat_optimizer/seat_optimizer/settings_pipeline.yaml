@@ -48,9 +48,10 @@ nsga_population:
 
 nsga_generations:
   type: int
-  default: 100
+  default: 300
   unit: '-'
-  description: 'NSGA-II generations (paper: 100)'
+  description: 'NSGA-II generations (paper: 100; the improved pipeline: 300, each search on the surrogate
+    converged along the active constraints)'
   minimum: 1
   maximum: 100000
 
@@ -63,6 +64,15 @@ nsga_final_population:
     evenly along a denser front; the paper pipeline: 0)'
   minimum: 0
   maximum: 10000
+
+nsga_start:
+  type: string
+  default: front
+  unit: '-'
+  description: 'initial population of each NSGA-II run on the surrogate: random (pymoo''s) or front
+    (the simulated designs on the feasible non-dominated front, in the searched region, up to half
+    the population spread evenly, the rest random; the paper pipeline: random)'
+  choices: [random, front]
 
 nsga_crossover:
   type: double
@@ -151,10 +161,20 @@ verify_points:
   type: int
   default: 50
   unit: '-'
-  description: 'predicted-front designs simulated on the true model, spread evenly along the front
-    (0: all of it; the paper pipeline: 50)'
+  description: 'predicted-front designs simulated on the true model (which ones: verify_selection; 0:
+    all of it; the paper pipeline: 50)'
   minimum: 0
   maximum: 10000
+
+verify_selection:
+  type: string
+  default: hypervolume
+  unit: '-'
+  description: 'which predicted-front designs the verification simulates: spread (evenly along the
+    front) or hypervolume (the decision rule''s design, then one at a time the design predicted to
+    add the most hypervolume to the designs verified before, the base seat the reference point;
+    evenly spread when none adds any; the paper pipeline: spread)'
+  choices: [spread, hypervolume]
 
 infill_rounds:
   type: int

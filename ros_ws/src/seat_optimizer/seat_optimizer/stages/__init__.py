@@ -10,7 +10,7 @@ from .hypervolume import hypervolume_report
 from .infill import InfillResult, Pool, infill
 from .report import report
 from .sample import Samples, sample
-from .search import Proposals, final_search, search
+from .search import Proposals, final_search, search, start_designs
 from .verify import Verified, verify
 
 __all__ = [
@@ -32,5 +32,6 @@ __all__ = [
     "report",
     "sample",
     "search",
+    "start_designs",
     "verify",
 ]

@@ -15,7 +15,7 @@ from ..space import DesignSpace
 from ..surrogates import Surrogate
 from .context import RunContext
 from .sample import Samples
-from .search import Proposals, search
+from .search import Proposals, search, start_designs
 
 
 @dataclass
@@ -105,6 +105,7 @@ def infill(ctx: RunContext, model: Surrogate, samples: Samples) -> InfillResult:
             model,
             r,
             lambda g, f, r=r: tr.report("nsga2", g, (r + 0.9 * f) / n, key="optimize"),
+            start_designs(ctx, X_train, Y_train),
         )
         t_nsga += prop.seconds
         pick = infill_pick(ctx, model, prop)

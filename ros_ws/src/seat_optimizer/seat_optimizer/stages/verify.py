@@ -1,5 +1,6 @@
 """Stage verify: the true model on part of the final predicted front (spread evenly along
-it, plus the predicted front's choice when the rule decides on predictions), joined to the
+it, or the designs predicted to add the most hypervolume to the designs verified before,
+plus the predicted front's choice when the rule decides on predictions), joined to the
 pool of designs simulated in the infill rounds.
 """
 
@@ -9,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..fronts import spread_subset
+from ..fronts import hypervolume_subset, spread_subset
 from .context import RunContext
 from .infill import Pool
 from .search import Proposals
@@ -31,11 +32,37 @@ class Verified:
     chosen: int | None
 
 
+def verify_pick(ctx: RunContext, proposals: Proposals, pool: Pool) -> np.ndarray:
+    """Rows of the final predicted front to simulate: verify_points of the simulated region
+    spread evenly, or (verify_selection = hypervolume, with the base seat's objectives as
+    the reference point) the decision rule's design on it, then those adding the most
+    predicted hypervolume to it and the feasible front of the pool, then evenly spread ones
+    for what is left.
+    """
+    k = ctx.config.verify_points
+    rows = ctx.simulated_region(proposals.P)
+    F = proposals.F[rows]
+    ref = ctx.baseline_objectives
+    hv_ok = ref is not None and bool(np.all(np.isfinite(ref)))
+    if ctx.config.verify_selection != "hypervolume" or not hv_ok or k <= 0 or k >= len(rows):
+        return rows[spread_subset(F, k)]
+    base = None
+    if len(pool):
+        Y = np.vstack(pool.F)
+        base = Y[ctx.problem.front(Y), : ctx.problem.n_obj]
+    first = int(ctx.select(F))  # the rule's design on the predicted front, verified first
+    base = F[[first]] if base is None else np.vstack([base, F[[first]]])
+    pick = [first] + [i for i in hypervolume_subset(F, k - 1, ref, base) if i != first]
+    rest = np.setdiff1d(np.arange(len(rows)), pick)
+    if len(pick) < k and len(rest):
+        pick += list(rest[spread_subset(F[rest], k - len(pick))])
+    return rows[np.sort(np.array(pick, dtype=int))]
+
+
 def verify(ctx: RunContext, proposals: Proposals, pool: Pool) -> Verified:
     cfg = ctx.config
     with ctx.timed("verification"):
-        rows = ctx.simulated_region(proposals.P)
-        pick = rows[spread_subset(proposals.F[rows], cfg.verify_points)]
+        pick = verify_pick(ctx, proposals, pool)
         chosen = None
         if cfg.decide_on == "predicted" and len(proposals.F):
             choice = ctx.select(proposals.F)
