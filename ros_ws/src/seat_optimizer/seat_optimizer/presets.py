@@ -14,11 +14,12 @@ from typing import Any
 # (settings.with_pipeline). `improved` is the settings table's defaults (GP + infill: 20
 # LHS samples + 6 rounds x 5 infill + 50 verified = 100 true simulations; NSGA-II runs of
 # 300 generations starting from the simulated front, restricted to designs predicted to
-# improve on the base seat, the last one with a population of 100; the verified designs
-# those adding the most hypervolume; one accuracy run), so it overrides nothing; `paper` is
-# the paper's Table 3 pipeline (GA-BP with its safeguards, 30 LHS samples, NSGA-II 50 x 100
-# from random, 50 verified spread evenly = 80, no infill, the whole front, accuracy over 10
-# training runs as Table 4) and what `pipeline = auto` stands for on the paper problem.
+# improve on the base seat, the last one with a population of 100; verified: the decision
+# rule's design, then those adding the most hypervolume; one accuracy run), so it overrides
+# nothing; `paper` is the paper's Table 3 pipeline (GA-BP with its safeguards, 30 LHS
+# samples, NSGA-II 50 x 100 from random, 50 verified spread evenly = 80, no infill, the
+# whole front, accuracy over 10 training runs as Table 4) and what `pipeline = auto` stands
+# for on the paper problem.
 PIPELINES: Mapping[str, Mapping[str, Any]] = MappingProxyType(
     {
         "improved": MappingProxyType({}),
