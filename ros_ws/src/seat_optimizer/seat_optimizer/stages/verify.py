@@ -1,7 +1,7 @@
 """Stage verify: the true model on part of the final predicted front (spread evenly along
-it, or the designs predicted to add the most hypervolume to the designs verified before,
-plus the predicted front's choice when the rule decides on predictions), joined to the
-pool of designs simulated in the infill rounds.
+it, or the decision rule's design and those predicted to add the most hypervolume to the
+designs verified before, plus the predicted front's choice when the rule decides on
+predictions), joined to the pool of designs simulated in the infill rounds.
 """
 
 from __future__ import annotations
@@ -52,7 +52,7 @@ def verify_pick(ctx: RunContext, proposals: Proposals, pool: Pool) -> np.ndarray
         base = Y[ctx.problem.front(Y), : ctx.problem.n_obj]
     first = int(ctx.select(F))  # the rule's design on the predicted front, verified first
     base = F[[first]] if base is None else np.vstack([base, F[[first]]])
-    pick = [first] + [i for i in hypervolume_subset(F, k - 1, ref, base) if i != first]
+    pick = [first, *hypervolume_subset(F, k - 1, ref, base)]  # first adds nothing twice
     rest = np.setdiff1d(np.arange(len(rows)), pick)
     if len(pick) < k and len(rest):
         pick += list(rest[spread_subset(F[rest], k - len(pick))])
