@@ -85,10 +85,12 @@ def test_reference_front_converges_to_the_true_front(built):
     got = hv(front.Y[:, :2])
     assert exact * (1 - 1.5e-3) <= got <= exact * (1 + 1e-9)
     # the steps are recorded: two polish passes (16, then 32 levels per objective, each
-    # improving on the front), three densify rounds; the gains fall off, the last is small
+    # improving on the front at a quarter of its 2 x levels at least: how many is decided
+    # at a 1e-9 margin, so it moves with OpenBLAS's thread count, 19 / 34 on two, 15 / 26
+    # on one), three densify rounds; the gains fall off, the last is small
     steps = front.passes
     assert [s[0] for s in steps] == [0, 1, 2, "densify 1", "densify 2", "densify 3"]
-    assert steps[1][3] > 16 and steps[2][3] > 16
+    assert steps[1][3] >= 2 * 16 / 4 and steps[2][3] >= 2 * 32 / 4
     gains = [b[2] / a[2] - 1 for a, b in itertools.pairwise(steps)]
     assert all(g >= 0 for g in gains) and gains[-1] < 1e-3 and gains[-1] < gains[0] / 10
     # every front design meets the limit; inside the box the hypervolume counts (what the

@@ -18,7 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from seat_common.cli import CliParser, number_type, print_error
+from seat_common.cli import CliParser, add_number, print_error
 from seat_common.params_file import load_ros_parameters
 
 from .suite import load_suite
@@ -30,12 +30,8 @@ def main(argv=None) -> int:
     ap = CliParser(prog=PROG, description=__doc__.split("\n\n")[0])
     ap.add_argument("suite", help="suite YAML (ROS 2 params file + seatvib_nodes list)")
     ap.add_argument("--dry-run", action="store_true", help="print the commands and exit")
-    ap.add_argument(
-        "--duration",
-        type=number_type(0.0),
-        default=0.0,
-        help="stop everything after this many seconds (0 = until Ctrl-C)",
-    )
+    stop = "stop everything after this many seconds (0 = until Ctrl-C)"
+    add_number(ap, "--duration", "s", 0, stop, default=0.0)
     ap.add_argument(
         "--namespace", default="", help="push every node under this namespace (as namespace:=)"
     )

@@ -16,7 +16,7 @@ from seat_common.cli import (
     CliParser,
     StagedOutputs,
     StopFlag,
-    number_type,
+    add_number,
     print_error,
     split_ros_args,
 )
@@ -55,53 +55,24 @@ def build_parser() -> CliParser:
     add_qos_arguments(
         p, "its publisher", "play", 100, "publisher depth when the recording does not say"
     )
-    p.add_argument(
-        "-r",
-        "--rate",
-        type=number_type(0.0, strict=True),
-        default=1.0,
-        metavar="FACTOR",
-        help="playback speed factor (default 1)",
-    )
-    p.add_argument(
-        "--start-offset",
-        type=number_type(0.0),
-        default=0.0,
-        metavar="S",
-        help="start S seconds into the bag",
-    )
+    add_number(p, ("-r", "--rate"), "1", 0, "playback speed factor", strict=True, default=1.0)
+    add_number(p, "--start-offset", "s", 0, "start S seconds into the bag", default=0.0)
     p.add_argument("-l", "--loop", action="store_true", help="play again and again")
-    p.add_argument(
-        "--clock",
-        type=number_type(0.0, strict=True),
-        nargs="?",
-        const=player.DEFAULT_CLOCK_HZ,
-        metavar="HZ",
-        help=f"publish /clock at HZ (default {player.DEFAULT_CLOCK_HZ:g}) with the "
-        "bag time, for use_sim_time consumers",
-    )
+    clock = "publish /clock at HZ with the bag time, for use_sim_time consumers"
+    const = player.DEFAULT_CLOCK_HZ
+    add_number(p, "--clock", "Hz", 0, clock, strict=True, nargs="?", const=const)
     p.add_argument(
         "--restamp",
         action="store_true",
         help="set header stamps to the publish time (system time, or the /clock time with --clock)",
     )
-    p.add_argument(
-        "-d",
-        "--delay",
-        type=number_type(0.0),
-        default=0.0,
-        metavar="S",
-        help="wait S seconds after creating the publishers (discovery)",
+    delay = "wait S seconds after creating the publishers (discovery)"
+    add_number(p, ("-d", "--delay"), "s", 0, delay, default=0.0)
+    wait = (
+        "first wait (up to S s) until every played topic has a subscriber "
+        "(then 0.2 s more for discovery to settle)"
     )
-    p.add_argument(
-        "--wait-for-subscribers",
-        type=number_type(0.0),
-        nargs="?",
-        const=10.0,
-        metavar="S",
-        help="first wait (up to S s, default 10) until every played "
-        "topic has a subscriber (then 0.2 s more for discovery to settle)",
-    )
+    add_number(p, "--wait-for-subscribers", "s", 0, wait, nargs="?", const=10.0)
     p.add_argument("--timing-json", metavar="FILE", help="write the timing summary as JSON")
     p.add_argument("--quiet", action="store_true", help="no summary line on stdout")
     return p

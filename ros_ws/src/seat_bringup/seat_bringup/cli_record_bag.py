@@ -14,9 +14,9 @@ from seat_common.cli import (
     CliError,
     CliParser,
     StopFlag,
+    add_number,
     check_inputs_kept,
     enclosing_bag,
-    number_type,
     print_error,
     split_ros_args,
 )
@@ -100,48 +100,21 @@ def build_parser() -> CliParser:
         choices=tuple(STORAGE_PRESETS),
         help="mcap: none, zstd_fast or zstd_small (zstd chunk compression); sqlite3: none",
     )
-    out.add_argument(
-        "-b",
-        "--max-bag-size",
-        type=number_type(0, integer=True),
-        default=0,
-        metavar="BYTES",
-        help="split when a file reaches BYTES (0 = never; at least 131072)",
-    )
-    out.add_argument(
-        "-d",
-        "--max-bag-duration",
-        type=number_type(0.0),
-        default=0.0,
-        metavar="S",
-        help="split when a file spans S seconds (0 = never; at least 0.1)",
-    )
+    size = "split when a file reaches BYTES (0 = never; else at least 131072)"
+    add_number(out, ("-b", "--max-bag-size"), "B", 0, size, integer=True, default=0)
+    span = "split when a file spans S seconds (0 = never; else at least 0.1)"
+    add_number(out, ("-d", "--max-bag-duration"), "s", 0, span, default=0.0)
     out.add_argument("--overwrite", action="store_true", help="replace an existing bag")
-    out.add_argument(
-        "--flush-interval",
-        type=number_type(0.0, strict=True),
-        default=1.0,
-        metavar="S",
-        help="close the MCAP chunk / commit sqlite3 this often: what a crash can lose (default 1)",
-    )
+    flush = "close the MCAP chunk / commit sqlite3 this often: what a crash can lose"
+    add_number(out, "--flush-interval", "s", 0, flush, strict=True, default=1.0)
     run = p.add_argument_group("recording")
     run.add_argument(
         "--use-sim-time", action="store_true", help="record times from /clock (use_sim_time)"
     )
-    run.add_argument(
-        "--discovery-interval",
-        type=number_type(0.0, strict=True),
-        default=0.25,
-        metavar="S",
-        help="re-scan the graph for new topics this often (default 0.25)",
-    )
+    rescan = "re-scan the graph for new topics this often"
+    add_number(run, "--discovery-interval", "s", 0, rescan, strict=True, default=0.25)
     add_qos_arguments(run, "the subscription", "record", 1000, "subscription queue depth")
-    run.add_argument(
-        "--duration",
-        type=number_type(0.0, strict=True),
-        metavar="S",
-        help="stop (cleanly) after S seconds of wall time",
-    )
+    add_number(run, "--duration", "s", 0, "stop (cleanly) after S s of wall time", strict=True)
     run.add_argument("--quiet", action="store_true", help="no summary line on stdout")
     p.add_argument(
         "--reindex", metavar="BAG", help="rebuild BAG's metadata.yaml (after a crash) and exit"

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from seat_common.bag import QosSpec
 from seat_common.bag.qos import INFINITE, KEYS, qos_from_mapping
-from seat_common.cli import number_type
+from seat_common.cli import add_number
 from seat_common.params_file import load_yaml
 
 _DEFAULTS = {
@@ -34,13 +34,7 @@ def add_qos_arguments(group, endpoint: str, verb: str, depth: int, depth_help: s
         metavar="FILE",
         help=f"YAML: topic -> QoS profile of {endpoint} (as ros2 bag {verb})",
     )
-    group.add_argument(
-        "--qos-depth",
-        type=number_type(1, integer=True),
-        default=depth,
-        metavar="N",
-        help=f"{depth_help} (default {depth})",
-    )
+    add_number(group, "--qos-depth", "-", 1, depth_help, integer=True, default=depth)
 
 
 def load_qos_overrides(path: str | Path | None) -> dict[str, QosSpec]:

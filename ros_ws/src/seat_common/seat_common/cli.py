@@ -54,6 +54,40 @@ def number_type(minimum: float, strict: bool = False, integer: bool = False):
     return parse
 
 
+# the metavar of a numeric option by its unit (add_number; else argparse's, the dest)
+UNIT_METAVARS = {
+    "s": "S",
+    "h": "H",
+    "Hz": "HZ",
+    "%": "PCT",
+    "B": "BYTES",
+    "mm": "MM",
+    "-": "N",
+    "1": "FACTOR",
+}
+
+
+def add_number(parser, flags, unit: str, minimum: float, help: str, **kwargs) -> None:
+    """A numeric option (`flags`: one or a tuple) of `unit`: a finite number >= minimum (>
+    with strict=True; an integer with integer=True); its help ends with the unit, the range,
+    and the default or the value without an argument (`const`), as the settings tables say.
+    """
+    strict, integer = kwargs.pop("strict", False), kwargs.pop("integer", False)
+    notes = [f"{'>' if strict else '>='} {minimum:g}"]
+    if kwargs.get("default") is not None:
+        notes.append(f"default {kwargs['default']:g}")
+    if kwargs.get("const") is not None:
+        notes.append(f"{kwargs['const']:g} without a value")
+    if unit in UNIT_METAVARS:
+        kwargs.setdefault("metavar", UNIT_METAVARS[unit])
+    parser.add_argument(
+        *((flags,) if isinstance(flags, str) else flags),
+        type=number_type(minimum, strict=strict, integer=integer),
+        help=f"{help} [{unit}] ({'; '.join(notes)})".replace("%", "%%"),
+        **kwargs,
+    )
+
+
 def split_ros_args(argv: list[str] | None) -> tuple[list[str], list[str]]:
     """(the CLI's own arguments, `--ros-args ...` and what follows) of a command line."""
     argv = list(sys.argv[1:] if argv is None else argv)

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from seat_common.cli import CliError, CliParser, StagedOutputs, number_type, run_staged
+from seat_common.cli import CliError, CliParser, StagedOutputs, add_number, run_staged
 from seat_common.resources import config_path
 from seat_common.settings import check_setting, parse_overrides
 from seat_common.topics import CUSHION_TOPIC, FLOOR_TOPIC, absolute
@@ -51,18 +51,9 @@ def build_parser() -> argparse.ArgumentParser:
         default=None,
         help="how the table was measured (default: the CSV's '# excitation:' line, else sine)",
     )
-    ap.add_argument(
-        "--amplitude-mm",
-        type=number_type(0.0, strict=True),
-        default=None,
-        help="sine dwell displacement amplitude [mm] (default 5)",
-    )
-    ap.add_argument(
-        "--rms",
-        type=number_type(0.0, strict=True),
-        default=2.0,
-        help="sweep acceleration r.m.s. [m/s^2]",
-    )
+    dwell = "sine dwell displacement amplitude (5 when not given)"
+    add_number(ap, "--amplitude-mm", "mm", 0, dwell, strict=True, default=None)
+    add_number(ap, "--rms", "m/s^2", 0, "sweep acceleration r.m.s.", strict=True, default=2.0)
     ap.add_argument(
         "--free",
         default="K1,C1,K2",
@@ -96,13 +87,8 @@ def build_parser() -> argparse.ArgumentParser:
         "config/seat_geometry.yaml)",
     )
     ap.add_argument("-p", dest="overrides", action="append", default=[], metavar="NAME=VALUE")
-    ap.add_argument(
-        "--starts",
-        type=number_type(1, integer=True),
-        default=24,
-        help="multi-start count (default 24)",
-    )
-    ap.add_argument("--seed", type=number_type(0, integer=True), default=0)
+    add_number(ap, "--starts", "-", 1, "multi-start count", integer=True, default=24)
+    add_number(ap, "--seed", "-", 0, "seed of the multi-start points", integer=True, default=0)
     ap.add_argument("-o", "--output", help="params YAML to write")
     ap.add_argument("--report", help="Markdown report to write")
     ap.add_argument("--plot", help="PNG of measured vs fitted transmissibility")

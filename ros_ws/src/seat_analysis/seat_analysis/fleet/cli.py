@@ -21,7 +21,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from seat_common import bag as bag_io
-from seat_common.cli import CliError, CliParser, StagedOutputs, number_type, run_staged
+from seat_common.cli import CliError, CliParser, StagedOutputs, add_number, run_staged
 from seat_common.dask_cluster import dask_client
 
 from .. import analysis, cli_analyze_bag
@@ -48,13 +48,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     e = p.add_argument_group("engine (dask.distributed)")
     e.add_argument("--scheduler", metavar="ADDRESS", help="existing cluster, tcp://host:8786")
-    e.add_argument(
-        "--workers",
-        type=number_type(1, integer=True),
-        default=DEFAULT_WORKERS,
-        metavar="N",
-        help=f"workers of the embedded cluster (default {DEFAULT_WORKERS})",
-    )
+    workers = "workers of the embedded cluster"
+    add_number(e, "--workers", "-", 1, workers, integer=True, default=DEFAULT_WORKERS)
     e.add_argument(
         "--threads", action="store_true", help="embedded workers as threads of this process"
     )
@@ -65,19 +60,10 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="RULE",
         help=f"how a bag names its vehicle: {VEHICLE_RULES}",
     )
-    f.add_argument(
-        "--drift-warn-pct",
-        type=number_type(0, strict=True),
-        default=10.0,
-        metavar="PCT",
-        help="flag a vehicle whose resonance, damping or peak TR moved more (default 10) [%%]",
-    )
-    f.add_argument(
-        "--daily-exposure-h",
-        type=number_type(0, strict=True),
-        metavar="H",
-        help=f"daily exposure duration [h] (the analysis setting {DAILY_EXPOSURE})",
-    )
+    drift = "flag a vehicle whose resonance, damping or peak TR moved more"
+    add_number(f, "--drift-warn-pct", "%", 0, drift, strict=True, default=10.0)
+    daily = f"daily exposure duration (the analysis setting {DAILY_EXPOSURE})"
+    add_number(f, "--daily-exposure-h", "h", 0, daily, strict=True)
     cli_analyze_bag._add_topic_flags(p)
     cli_analyze_bag._add_analysis_flags(p, analysis.analysis_settings())
     o = p.add_argument_group("output")
