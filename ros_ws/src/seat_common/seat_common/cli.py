@@ -67,12 +67,13 @@ UNIT_METAVARS = {
 }
 
 
-def add_number(parser, flags, unit: str, minimum: float, help: str, **kwargs) -> None:
+def add_number(
+    parser, flags, unit: str, minimum: float, help: str, *, strict=False, integer=False, **kwargs
+) -> None:
     """A numeric option (`flags`: one or a tuple) of `unit`: a finite number >= minimum (>
-    with strict=True; an integer with integer=True); its help ends with the unit, the range,
-    and the default or the value without an argument (`const`), as the settings tables say.
+    with `strict`; an integer with `integer`); its help ends with the unit, the range, and
+    the default or the value without an argument (`const`), as the settings tables say.
     """
-    strict, integer = kwargs.pop("strict", False), kwargs.pop("integer", False)
     notes = [f"{'>' if strict else '>='} {minimum:g}"]
     if kwargs.get("default") is not None:
         notes.append(f"default {kwargs['default']:g}")
