@@ -231,3 +231,15 @@ def test_optimize_refuses_a_bad_input_in_one_line(argv, reason, tmp_path, capsys
     err = capsys.readouterr().err.strip().splitlines()
     assert rc in (1, 2) and reason in err[-1] and err[-1].startswith("optimize: error:")
     assert not out.exists()
+
+
+def test_the_trend_is_the_linearised_path_of_those_outputs(problem):
+    assert problem.trend == ("seat", "travel_mm", "tr", "travel_peak_mm", "f_hz")
+    linear = build_problem(check_settings({**SHORT, "comfort_evaluation": "linearised"}))
+    assert linear.trend == ()  # the linearised true model is its own trend
+    X = np.vstack([DEFAULT_X, SOFT_X])
+    cols = [linear.output_names.index(k) for k in problem.trend]
+    np.testing.assert_allclose(
+        problem.evaluate_trend(X), [linear.evaluate(x)[cols] for x in X], rtol=1e-12
+    )
+    assert PROBLEMS["paper"].from_settings(check_settings({"problem": "paper"})).trend == ()

@@ -23,6 +23,8 @@ from seat_optimizer.space import design_from_dict, design_of
 from seat_optimizer.stages.infill import dedupe, infill_pick
 from seat_optimizer.stages.report import design_rows
 from seat_optimizer.stages.verify import verify_pick
+from seat_optimizer.surrogates import AssessPlan
+from seat_optimizer.surrogates.trend import WithTrend
 from seat_sim.params import SeatParams
 
 pytestmark = pytest.mark.unit
@@ -522,3 +524,74 @@ def test_cancel_stops_a_pool_and_drops_what_has_not_started():
         evaluate_designs(pool, slow, X, np.empty((40, 1)), cancel=lambda: len(started) >= 4)
     assert 2 <= err.value.generation < 40
     assert len(started) < 10  # the queued designs were cancelled, not run
+
+
+# --------------------------------------------------------------------------- trend
+
+
+class _Ratio:
+    """A stand-in surrogate: predicts the mean of what it was fitted on (log outputs
+    optional, a constant sd).
+    """
+
+    has_std = True
+
+    def __init__(self, log_outputs):
+        self.log_outputs = np.asarray(log_outputs, bool)
+
+    def fit(self, X, Y, progress=None, cancel=None):
+        self.Y = np.asarray(Y, float)
+        return self
+
+    def predict(self, X, return_std=False):
+        mu = np.tile(self.Y.mean(axis=0), (len(np.atleast_2d(X)), 1))
+        return (mu, np.full_like(mu, 0.1)) if return_std else mu
+
+    def fitted_info(self):
+        return {}
+
+
+def test_a_trended_surrogate_learns_ratios_and_predicts_trend_times_ratio():
+    X = np.arange(8.0).reshape(4, 2) + 1.0
+    Y = np.column_stack([2.0 * X[:, 0], 3.0 * X[:, 1], X.sum(axis=1)])
+    calls = []
+
+    def trend(Xq):
+        calls.append(len(Xq))
+        return np.atleast_2d(Xq)[:, [0, 1]]  # outputs 0 and 1: trend x 2 and x 3
+
+    inner = _Ratio([True, False, False])
+    model = WithTrend(inner, trend, [0, 1]).fit(X, Y)
+    np.testing.assert_allclose(inner.Y[:, :2], [[2.0, 3.0]] * 4)  # it saw the ratios
+    Xq = np.array([[10.0, 20.0], [0.5, 7.0]])
+    mu, sd = model.predict(Xq, return_std=True)
+    np.testing.assert_allclose(mu[:, :2], [[20.0, 60.0], [1.0, 21.0]])
+    np.testing.assert_allclose(mu[:, 2], Y[:, 2].mean())  # untrended column as fitted
+    # a log output's sd is relative (unchanged), a plain one scales with the trend
+    np.testing.assert_allclose(sd, [[0.1, 2.0, 0.1], [0.1, 0.7, 0.1]])
+    n = len(calls)
+    model.predict(Xq)  # the same batch again (the pessimistic NSGA-II): the trend kept
+    assert len(calls) == n
+
+
+def test_assessment_of_a_trended_model_is_in_the_outputs_units():
+    Y = np.array([[1.0, 4.0], [2.0, 5.0]])
+    S = np.array([[10.0, 1.0], [20.0, 1.0]])
+    plan = AssessPlan(0, 2, 1, np.random.default_rng(0), Y, Y, ["a", "b"], S, S)
+    got = plan.metrics(Y, Y + 0.5)
+    assert got["a"]["mae"] == pytest.approx(0.5 * 15.0) and got["b"]["mae"] == pytest.approx(0.5)
+
+
+def test_the_paper_pipeline_models_the_comfort_problems_trend_ratios_only_in_the_time_domain():
+    base = {"problem": "comfort", "input": "EM3", "input_duration_s": 60.0, "pipeline": "paper"}
+    cfg = pl.OptimizerConfig.from_mapping(base)
+    problem = build_problem(cfg)
+    ctx = st.RunContext.create(cfg, problem, TrueModelEvaluator(problem, 1))
+    names = [problem.output_names[j] for j in ctx.modelled]
+    assert [names[c] for c in ctx.trend_columns] == list(problem.trend)
+    for changes in ({"comfort_evaluation": "linearised"}, {"surrogate_trend": "none"}):
+        cfg = pl.OptimizerConfig.from_mapping({**base, **changes})
+        problem = build_problem(cfg)
+        ctx = st.RunContext.create(cfg, problem, TrueModelEvaluator(problem, 1))
+        assert not len(ctx.trend_columns)
+    assert not len(make_ctx(surrogate_trend="physical").trend_columns)  # paper problem: none

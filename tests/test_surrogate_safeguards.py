@@ -259,6 +259,9 @@ def test_result_puts_out_of_sample_r2_next_to_train_r2():
         assert r2["holdout"] == sur["holdout"][name]["r2"]
         assert r2["model_holdout"] == sur["initial_model_holdout"][name]["r2"]
     assert sur["fitted"]["ensemble"] == 3 and "weight_decay" in sur["fitted"]
+    # in the time domain GA-BP models the ratios to the linearisation (its figures are of
+    # the outputs, test_optimizer_stages)
+    assert sur["trend"] == ["seat", "travel_mm", "tr", "travel_peak_mm", "f_hz"]
     assert res["status"] == ("WARN" if res["warnings"] else "OK")
     for row in res["predicted_front"]:
         assert row["tr"] > 0 and row["f_hz"] > 0 and row["tr_sd"] >= 0

@@ -180,6 +180,16 @@ class TrueModelEvaluator:
             self._pool = process_pool(self.workers, self.problem.worker_initializer)
         return self._pool
 
+    def trend(self, X, cancel: Cancel | None = None) -> np.ndarray:
+        """The problem's physical trend per design, (n, len(problem.trend)), through the
+        same executor (not counted as simulations).
+        """
+        X = np.atleast_2d(np.asarray(X, float))
+        out = np.empty((len(X), len(self.problem.trend)))
+        if len(X):
+            self._map(self.problem.trend_of_design, X, out, cancel, "trend", None, False)
+        return out
+
     def __call__(
         self,
         X,
@@ -190,8 +200,14 @@ class TrueModelEvaluator:
         """Outputs per design, shape (n, n_outputs)."""
         X = np.atleast_2d(np.asarray(X, float))
         out = np.empty((len(X), len(self.problem.outputs)))
-        if len(X) == 0:
-            return out
+        if len(X):
+            self._map(self.problem.evaluate, X, out, cancel, stage, progress, True)
+        return out
+
+    def _map(self, fn, X, out, cancel, stage, progress, counts: bool) -> None:
+        """out[i] = fn(X[i]) through the executor (the pool falling back to in-process
+        when it breaks); with `counts` the finished designs are counted as simulations.
+        """
         executor = self._executor()
         done = 0
 
@@ -202,9 +218,7 @@ class TrueModelEvaluator:
                 progress(i, n)
 
         try:
-            self.count += evaluate_designs(
-                executor, self.problem.evaluate, X, out, cancel, stage, counted
-            )
+            done = evaluate_designs(executor, fn, X, out, cancel, stage, counted)
         except concurrent.futures.process.BrokenProcessPool as exc:
             if executor is not self._pool:
                 raise
@@ -213,10 +227,8 @@ class TrueModelEvaluator:
             self.pool_error = f"process pool failed ({exc}); evaluating serially"
             warnings.warn(self.pool_error, RuntimeWarning, stacklevel=2)
             self.close()
-            self.count += evaluate_designs(
-                InProcessExecutor(), self.problem.evaluate, X, out, cancel, stage, progress
-            )
+            done = evaluate_designs(InProcessExecutor(), fn, X, out, cancel, stage, progress)
         except OptimizationCancelled:
-            self.count += done
+            self.count += done if counts else 0
             raise
-        return out
+        self.count += done if counts else 0

@@ -16,10 +16,10 @@ from typing import Any
 # 300 generations starting from the simulated front, restricted to designs predicted to
 # improve on the base seat, the last one with a population of 100; verified: the decision
 # rule's design, then those adding the most hypervolume; one accuracy run), so it overrides
-# nothing; `paper` is the paper's Table 3 pipeline (GA-BP with its safeguards, 30 LHS
-# samples, NSGA-II 50 x 100 from random, 50 verified spread evenly = 80, no infill, the
-# whole front, accuracy over 10 training runs as Table 4) and what `pipeline = auto` stands
-# for on the paper problem.
+# nothing; `paper` is the paper's Table 3 pipeline (GA-BP with its safeguards, on the
+# ratios to the problem's physical trend where it has one; 30 LHS samples, NSGA-II 50 x 100
+# from random, 50 verified spread evenly = 80, no infill, the whole front, accuracy over 10
+# training runs as Table 4) and what `pipeline = auto` stands for on the paper problem.
 PIPELINES: Mapping[str, Mapping[str, Any]] = MappingProxyType(
     {
         "improved": MappingProxyType({}),
@@ -36,6 +36,7 @@ PIPELINES: Mapping[str, Mapping[str, Any]] = MappingProxyType(
                 "nsga_start": "random",
                 "front_region": "whole",
                 "surrogate_sd_penalty": 1.0,
+                "surrogate_trend": "physical",
                 "accuracy_seeds": 10,  # Table 4: the average of 10 training runs
             }
         ),
@@ -58,6 +59,7 @@ PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
                 "gabp_selection_folds": 0,
                 "gabp_ensemble": 1,
                 "surrogate_sd_penalty": 0.0,
+                "surrogate_trend": "none",
             }
         ),
         # GP + infill (the defaults' pipeline), on whatever problem is chosen

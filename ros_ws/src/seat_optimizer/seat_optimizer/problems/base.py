@@ -151,6 +151,21 @@ class Problem(ABC):
         """(n, len(closed_form)) exact values of the `closed_form` outputs of designs X."""
         raise NotImplementedError(f"problem {self.name!r} has no closed-form outputs")
 
+    @property
+    def trend(self) -> tuple[str, ...]:
+        """Outputs with a cheap physical approximation of the true model (`evaluate_trend`):
+        with surrogate_trend = physical the surrogate models each one's ratio to it.
+        """
+        return ()
+
+    def evaluate_trend(self, X) -> np.ndarray:
+        """(n, len(trend)) physical approximations of the `trend` outputs of designs X."""
+        raise NotImplementedError(f"problem {self.name!r} has no trend outputs")
+
+    def trend_of_design(self, x) -> np.ndarray:
+        """`evaluate_trend` of one design (what an executor runs per design)."""
+        return np.asarray(self.evaluate_trend(np.atleast_2d(np.asarray(x, float))), float)[0]
+
     def evaluate_batch(self, X) -> np.ndarray | None:
         """All designs at once when the true model is vectorised (cheap enough for a
         reference front on it), else None.

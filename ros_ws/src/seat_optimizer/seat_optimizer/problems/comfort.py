@@ -22,7 +22,7 @@ from ..parsing import parse_list
 from ..space import DesignSpace, design_of, space_from_settings
 from . import register_problem
 from .base import Constraint, Problem, Quantity
-from .comfort_model import OUTPUT_KEYS, STATIC_KEYS, ComfortModel, DampingTest
+from .comfort_model import OUTPUT_KEYS, STATIC_KEYS, TREND_KEYS, ComfortModel, DampingTest
 from .floor_input import FloorInput, floor_input, is_em_class
 from .seat_model import base_seat_from_settings
 
@@ -183,6 +183,14 @@ class ComfortProblem(Problem):
 
     def evaluate_closed_form(self, X) -> np.ndarray:
         return self.model.static_checks_batch(X)
+
+    @property
+    def trend(self) -> tuple[str, ...]:
+        # the equivalent linearisation; none when it is the true model itself
+        return TREND_KEYS if self.path == "time_domain" else ()
+
+    def evaluate_trend(self, X) -> np.ndarray:
+        return self.model.linearised_batch(X)
 
     def evaluate_batch(self, X) -> np.ndarray | None:
         if self.path != "linearised":

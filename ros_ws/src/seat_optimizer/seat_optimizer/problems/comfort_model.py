@@ -48,6 +48,9 @@ STATIC_KEYS = (
     "zeta_cushion_min",
     "zeta_cushion_max",
 )
+# the outputs the linearised path approximates (the trend): under the input by the
+# equivalent linearisation, the damping test by harmonic balance
+TREND_KEYS = ("seat", "travel_mm", "tr", "travel_peak_mm", "f_hz")
 DWELL_CYCLES = 40  # damping test dwell: cycles simulated (the last half is measured)
 DWELL_RAMP_CYCLES = 3
 DWELL_RATE_PER_HZ = 100.0  # time-domain dwell: samples per cycle (at least the input rate)
@@ -200,6 +203,18 @@ class ComfortModel:
             "travel_mm": 1e3 * rr.travel_rms_m,
             "travel_peak_mm": 1e3 * rr.expected_peak_travel_m(duration),
         }
+
+    def linearised_batch(self, X) -> np.ndarray:
+        """(n, len(TREND_KEYS)): the linearised path's values of those outputs for designs
+        X (worst case over the occupants, as `outputs` takes them).
+        """
+        rows = []
+        for x in np.atleast_2d(np.asarray(X, float)):
+            per = [self.input_linearised(x, m) for m in self.occupant_masses_kg]
+            out = {k: max(d[k] for d in per) for k in ("seat", "travel_mm", "travel_peak_mm")}
+            out["f_hz"], out["tr"] = self.damping_test_linearised(x)
+            rows.append([out[k] for k in TREND_KEYS])
+        return np.array(rows, float).reshape(-1, len(TREND_KEYS))
 
     # ----------------------------------------------------------------- all outputs
     def outputs(self, x, path: str = "time_domain") -> dict:

@@ -19,6 +19,7 @@ from ..parsing import parse_list
 from ..problems import Problem
 from ..surrogates import SURROGATES, Surrogate
 from ..surrogates.closed_form import WithClosedForms
+from ..surrogates.trend import WithTrend
 
 MODEL_SEED_LIMIT = 2**31 - 1000000  # model seeds plus their offsets stay below 2^31
 
@@ -176,6 +177,28 @@ class RunContext:
         exact = set(self.exact_outputs.tolist())
         return np.array([j for j in range(len(self.problem.outputs)) if j not in exact], int)
 
+    @property
+    def trend_columns(self) -> np.ndarray:
+        """Positions among the `modelled` outputs of those with a physical trend (with
+        surrogate_trend = physical and a problem that has one for its evaluation).
+        """
+        if self.config.surrogate_trend != "physical" or not self.problem.trend:
+            return np.zeros(0, int)
+        names = [self.problem.output_names[j] for j in self.modelled]
+        return np.array([names.index(n) for n in self.problem.trend if n in names], int)
+
+    def trend_of(self, X) -> np.ndarray:
+        """The physical trend of designs X at `trend_columns` (the problem's `trend` order)."""
+        T = self.evaluate.trend(X, self.cancel)  # through the run's executor
+        names = [self.problem.output_names[j] for j in self.modelled]
+        order = [self.problem.trend.index(names[c]) for c in self.trend_columns]
+        return T[:, order]
+
+    def with_trend(self, model: Surrogate) -> Surrogate:
+        """`model` (fitted on the trend ratios) predicting the outputs, when there is a trend."""
+        cols = self.trend_columns
+        return WithTrend(model, self.trend_of, cols) if len(cols) else model
+
     def with_closed_forms(self, model: Surrogate) -> Surrogate:
         """`model` (fitted on the `modelled` outputs) completed with the exact ones."""
         exact = self.exact_outputs
@@ -188,7 +211,7 @@ class RunContext:
         seed = self.seeds.surrogate_seed(self.surrogate) + seed_offset
         model = self.surrogate.create(self.config, self.problem.space.bounds, seed)
         Y = np.asarray(Y, float)[:, self.modelled]
-        return self.with_closed_forms(model.fit(X, Y, cancel=self.cancel))
+        return self.with_closed_forms(self.with_trend(model).fit(X, Y, cancel=self.cancel))
 
     @contextmanager
     def timed(self, key: str) -> Iterator[None]:

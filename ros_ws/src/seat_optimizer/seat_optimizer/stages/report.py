@@ -87,6 +87,8 @@ def surrogate_report(
     exact = [ctx.problem.output_names[j] for j in ctx.exact_outputs]
     if exact:
         out["closed_form"] = exact  # computed by the problem on every design, not modelled
+    if len(ctx.trend_columns):  # modelled as ratios to the problem's physical trend
+        out["trend"] = [names[c] for c in ctx.trend_columns]
     return out
 
 

@@ -33,10 +33,23 @@ class AssessPlan:
     X_hold: np.ndarray
     Y_hold: np.ndarray
     names: Sequence[str]
+    # targets x these = outputs, for the training samples and the hold-out set (a trend's
+    # ratios: surrogates/trend.py); None: the targets are the outputs
+    scale: np.ndarray | None = None
+    scale_hold: np.ndarray | None = None
 
     @property
     def has_holdout(self) -> bool:
         return len(self.X_hold) > 0
+
+    def metrics(self, Y, P, hold: bool = False) -> dict:
+        """Accuracy per output of predictions P of targets Y (training samples, or the
+        hold-out set with `hold`), in the outputs' units.
+        """
+        s = self.scale_hold if hold else self.scale
+        if s is not None:
+            Y, P = np.asarray(Y, float) * s, np.asarray(P, float) * s
+        return output_metrics(Y, P, self.names)
 
 
 class Surrogate(ABC):
@@ -131,7 +144,7 @@ class Surrogate(ABC):
             full = cls.create(settings, bounds, base).fit(X, Y, cancel=cancel)
             done += 1
             if plan.has_holdout:
-                hold_runs.append(output_metrics(plan.Y_hold, full.predict(plan.X_hold), plan.names))
+                hold_runs.append(plan.metrics(plan.Y_hold, full.predict(plan.X_hold), True))
             reps = []
             for r in range(plan.repeats):
                 oof = np.empty_like(Y)
@@ -143,7 +156,7 @@ class Surrogate(ABC):
                     done += 1
                     if progress is not None:
                         progress(cls.name, done, done / total)
-                reps.append(output_metrics(Y, oof, plan.names))
+                reps.append(plan.metrics(Y, oof))
             if reps:
                 cv_runs.append(mean_over_repeats(reps))
         report["cv"] = summarize_metrics(cv_runs) if cv_runs else None
@@ -156,8 +169,8 @@ def initial_report(model: Surrogate, X, Y, plan: AssessPlan) -> dict:
     return {
         "cv": None,
         "holdout": None,
-        "final_holdout": output_metrics(plan.Y_hold, model.predict(plan.X_hold), plan.names)
+        "final_holdout": plan.metrics(plan.Y_hold, model.predict(plan.X_hold), True)
         if plan.has_holdout
         else None,
-        "train": output_metrics(Y, model.predict(X), plan.names),
+        "train": plan.metrics(Y, model.predict(X)),
     }

@@ -27,7 +27,7 @@ from .gabp import (
     n_weights,
     train_gabp,
 )
-from .metrics import kfold_masks, mean_over_repeats, output_metrics, summarize_metrics
+from .metrics import kfold_masks, mean_over_repeats, summarize_metrics
 
 SELECTION_SEED_OFFSET = 500  # the selection's networks and partition: seed + this
 MAX_WEIGHT_DECAY = 10.0
@@ -277,9 +277,7 @@ class GABPSurrogate(Surrogate):
         for s in range(plan.runs):
             block = P[s, 1:].reshape(plan.repeats, plan.folds, n, -1)
             reps = [
-                output_metrics(
-                    Y, np.einsum("kn,knj->nj", test[r].astype(float), block[r]), plan.names
-                )
+                plan.metrics(Y, np.einsum("kn,knj->nj", test[r].astype(float), block[r]))
                 for r in range(plan.repeats)
             ]
             if reps:
@@ -288,6 +286,6 @@ class GABPSurrogate(Surrogate):
         if plan.has_holdout:
             Ph = predict(plan.X_hold)
             report["holdout"] = summarize_metrics(
-                [output_metrics(plan.Y_hold, Ph[s, 0], plan.names) for s in range(plan.runs)]
+                [plan.metrics(plan.Y_hold, Ph[s, 0], True) for s in range(plan.runs)]
             )
         return model, report
