@@ -239,7 +239,9 @@ def test_the_trend_is_the_linearised_path_of_those_outputs(problem):
     assert linear.trend == ()  # the linearised true model is its own trend
     X = np.vstack([DEFAULT_X, SOFT_X])
     cols = [linear.output_names.index(k) for k in problem.trend]
-    np.testing.assert_allclose(
-        problem.evaluate_trend(X), [linear.evaluate(x)[cols] for x in X], rtol=1e-12
-    )
+    want = np.array([linear.evaluate(x)[cols] for x in X])
+    stroke_mm = 1e3 * problem.model.base.stroke
+    assert want[1, 3] > stroke_mm > want[0, 3]  # the soft seat's linearised peak: beyond it
+    want[:, 3] = np.minimum(want[:, 3], stroke_mm)  # the end stops stop the travel there
+    np.testing.assert_allclose(problem.evaluate_trend(X), want, rtol=1e-12)
     assert PROBLEMS["paper"].from_settings(check_settings({"problem": "paper"})).trend == ()

@@ -138,9 +138,10 @@ surrogate_trend:
   default: none
   unit: '-'
   description: 'physical: for the outputs the problem approximates cheaply (comfort in the time domain:
-    SEAT, r.m.s. and peak travel by the equivalent linearisation) the surrogate models the ratio of
-    the true output to that approximation, which NSGA-II evaluates on every design (the paper pipeline;
-    the paper problem has none); none: the surrogate models the outputs themselves'
+    its linearised path: SEAT, r.m.s. and peak travel by the equivalent linearisation, the peak at
+    most the stroke, the damping test by harmonic balance) the surrogate models the ratio of the true output to that approximation, which NSGA-II
+    evaluates on every design (the paper pipeline; the paper problem has none); none: the surrogate
+    models the outputs themselves'
   choices: [none, physical]
 
 # ---- decision

@@ -206,12 +206,16 @@ class ComfortModel:
 
     def linearised_batch(self, X) -> np.ndarray:
         """(n, len(TREND_KEYS)): the linearised path's values of those outputs for designs
-        X (worst case over the occupants, as `outputs` takes them).
+        X (worst case over the occupants, as `outputs` takes them), the peak travel at most
+        the stroke (the linearisation has no end stops; in the simulation they stop it
+        there).
         """
+        stroke_mm = 1e3 * self.base.stroke
         rows = []
         for x in np.atleast_2d(np.asarray(X, float)):
             per = [self.input_linearised(x, m) for m in self.occupant_masses_kg]
             out = {k: max(d[k] for d in per) for k in ("seat", "travel_mm", "travel_peak_mm")}
+            out["travel_peak_mm"] = min(out["travel_peak_mm"], stroke_mm)
             out["f_hz"], out["tr"] = self.damping_test_linearised(x)
             rows.append([out[k] for k in TREND_KEYS])
         return np.array(rows, float).reshape(-1, len(TREND_KEYS))
