@@ -52,6 +52,24 @@ class AssessPlan:
         return output_metrics(Y, P, self.names)
 
 
+class LastBatch:
+    """`fn` of a batch of designs with the last batch's result kept: the pessimistic NSGA-II
+    asks a wrapped surrogate for both sides of one population.
+    """
+
+    def __init__(self, fn: Callable[[np.ndarray], np.ndarray]) -> None:
+        self.fn = fn
+        self._key: bytes | None = None
+        self._value = np.zeros(0)
+
+    def __call__(self, X) -> np.ndarray:
+        X = np.atleast_2d(np.asarray(X, float))
+        key = X.tobytes() + str(X.shape).encode()
+        if key != self._key:
+            self._key, self._value = key, np.asarray(self.fn(X), float)
+        return self._value
+
+
 class Surrogate(ABC):
     """A regression model of the problem's outputs on designs in paper units.
 

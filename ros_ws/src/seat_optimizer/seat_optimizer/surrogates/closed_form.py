@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .base import Surrogate
+from .base import LastBatch, Surrogate
 
 
 class WithClosedForms(Surrogate):
@@ -29,7 +29,7 @@ class WithClosedForms(Surrogate):
         if inner.log_outputs is not None:
             logs[self.learned] = np.asarray(inner.log_outputs, bool)
         self.log_outputs = logs
-        self._memo: tuple[bytes, np.ndarray] | None = None
+        self._exact = LastBatch(problem.evaluate_closed_form)
 
     @classmethod
     def create(cls, settings, bounds, seed):
@@ -41,14 +41,8 @@ class WithClosedForms(Surrogate):
         return self
 
     def closed_form(self, X) -> np.ndarray:
-        """The exact outputs of X (the last batch's kept: the pessimistic NSGA-II asks for
-        both sides of the same population).
-        """
-        X = np.atleast_2d(np.asarray(X, float))
-        key = X.tobytes() + str(X.shape).encode()
-        if self._memo is None or self._memo[0] != key:
-            self._memo = (key, np.asarray(self.problem.evaluate_closed_form(X), float))
-        return self._memo[1]
+        """The exact outputs of X (the last batch's kept)."""
+        return self._exact(X)
 
     def predict(self, X, return_std: bool = False):
         X = np.atleast_2d(np.asarray(X, float))

@@ -12,7 +12,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .base import Surrogate
+from .base import LastBatch, Surrogate
 
 
 def trend_scale(Y, T, cols) -> tuple[np.ndarray, np.ndarray]:
@@ -26,18 +26,17 @@ def trend_scale(Y, T, cols) -> tuple[np.ndarray, np.ndarray]:
 class WithTrend(Surrogate):
     """`inner` fitted on the outputs with columns `cols` divided by `trend(X)`; predicts
     them as trend x inner (sds: unchanged where the inner's are relative, log outputs;
-    scaled by the trend elsewhere). The last batch's trend is kept: the pessimistic NSGA-II
-    asks for both sides of one population.
+    scaled by the trend elsewhere); the last batch's trend kept (`LastBatch`).
     """
 
     name = "trend"
 
     def __init__(self, inner: Surrogate, trend: Callable[[np.ndarray], np.ndarray], cols):
-        self.inner, self.trend = inner, trend
+        self.inner = inner
         self.cols = np.asarray(cols, int)
         self.has_std = inner.has_std
         self.log_outputs = inner.log_outputs
-        self._memo: tuple[bytes, np.ndarray] | None = None
+        self._trend = LastBatch(trend)
 
     @classmethod
     def create(cls, settings, bounds, seed):
@@ -46,10 +45,7 @@ class WithTrend(Surrogate):
     def of(self, X) -> np.ndarray:
         """The trend of designs X, (n, len(cols))."""
         X = np.atleast_2d(np.asarray(X, float))
-        key = X.tobytes() + str(X.shape).encode()
-        if self._memo is None or self._memo[0] != key:
-            self._memo = (key, np.asarray(self.trend(X), float).reshape(len(X), len(self.cols)))
-        return self._memo[1]
+        return self._trend(X).reshape(len(X), len(self.cols))
 
     def fit(self, X, Y, progress=None, cancel=None) -> WithTrend:
         Y = np.atleast_2d(np.asarray(Y, float))
